@@ -1,0 +1,61 @@
+"""Turn a decision (target lane, waypoint distance, reference speed) into an MPC reference.
+
+The reference follows a highway-env lane (anything with `position(s, r)` and `heading_at(s)`):
+a speed profile that moves from the current speed towards the reference speed at a comfortable
+rate, arc lengths integrated from it, and a lateral offset that blends smoothly from the
+current offset to the lane centre, reached at the chosen waypoint.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+
+
+class LaneLike(Protocol):
+    def position(self, longitudinal: float, lateral: float) -> np.ndarray: ...
+
+    def heading_at(self, longitudinal: float) -> float: ...
+
+
+def wrap_angle(a: float) -> float:
+    """Angle in [-pi, pi)."""
+    return (a + np.pi) % (2 * np.pi) - np.pi
+
+
+def lane_reference(
+    lane: LaneLike,
+    *,
+    s0: float,
+    r0: float,
+    speed: float,
+    heading: float,
+    v_ref: float,
+    waypoint_s: float,
+    horizon: int,
+    dt: float,
+    comfort_acc: float = 2.0,
+    min_blend: float = 8.0,
+) -> np.ndarray:
+    """(horizon, 4) rows [x, y, psi, v] along `lane`, starting from local coords (s0, r0).
+
+    `waypoint_s` is the lane coordinate of the chosen waypoint, fixed for the whole policy
+    period, so the lateral offset converges at it instead of chasing a receding target.
+    """
+    ref = np.empty((horizon, 4))
+    v, s = max(float(speed), 0.0), float(s0)
+    # m, lateral blend length: up to the waypoint, never shorter than min_blend (no kink).
+    dist = max(float(waypoint_s) - float(s0), min_blend)
+    for k in range(horizon):
+        # Speed moves towards v_ref by at most comfort_acc * dt per step (no jump in position).
+        v += float(np.clip(v_ref - v, -comfort_acc * dt, comfort_acc * dt))
+        s += v * dt
+        t = min((s - s0) / dist, 1.0)
+        # Cosine blend r(t) = r0 (1 + cos(pi t)) / 2: r(0) = r0, r(1) = 0 with zero slope at both.
+        r = r0 * 0.5 * (1.0 + np.cos(np.pi * t))
+        slope = -r0 * 0.5 * np.pi * np.sin(np.pi * t) / dist if t < 1.0 else 0.0  # dr/ds
+        x, y = lane.position(s, r)
+        psi = lane.heading_at(s) + np.arctan(slope)
+        ref[k] = (x, y, heading + wrap_angle(psi - heading), v)  # heading unwrapped near ego's
+    return ref

@@ -1,0 +1,158 @@
+"""Build the MPC NLP once as a CasADi `nlpsol` (IPOPT or Gauss-Newton SQP) and solve it.
+
+Both solvers share one `solve(params, w0) -> SolveResult` interface. Builds are cached per
+configuration and process: rebuilding per call costs 10-50x a solve.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import functools
+import shutil
+import tempfile
+import time
+from dataclasses import dataclass
+
+import casadi as ca
+import numpy as np
+
+from learningflow.sim.mpc.config import MPCConfig
+from learningflow.sim.mpc.nlp import NLPProblem, build_problem, gauss_newton_hessian
+
+# SQP stops with this status when the step vanishes: a stationary point, converged if feasible.
+_STATIONARY = {"Search_Direction_Becomes_Too_Small"}
+
+
+@dataclass(frozen=True)
+class SolveResult:
+    """Raw outcome of one NLP solve."""
+
+    w: np.ndarray  # optimal controls, flattened (a0, d0, a1, d1, ...)
+    cost: float
+    success: bool
+    iterations: int
+    seconds: float
+    status: str
+
+
+def compiler_available() -> bool:
+    """True when a C compiler for CasADi's shell jit is on PATH."""
+    return shutil.which("gcc") is not None or shutil.which("cc") is not None
+
+
+def _jit_options(directory: str) -> dict:
+    """Shell jit at -O1 (quick builds); objects go to `directory`, which must end with '/'."""
+    compiler = "gcc" if shutil.which("gcc") else "cc"
+    return {
+        "jit": True,
+        "compiler": "shell",
+        "jit_name": "mpc",
+        "jit_temp_suffix": True,
+        "jit_options": {"compiler": compiler, "flags": ["-O1"], "directory": directory,
+                        "verbose": False},
+    }
+
+
+def _ipopt_options(cfg: MPCConfig) -> dict:
+    """IPOPT tuned for small dense MPC problems, silent."""
+    return {
+        "print_time": False,
+        "error_on_fail": False,
+        "ipopt": {
+            "print_level": 0,
+            "sb": "yes",
+            "max_iter": cfg.max_iter * 5,  # interior point needs more, cheaper iterations
+            "tol": 1e-6,
+            "acceptable_tol": 1e-4,
+            "acceptable_iter": 3,
+            "mu_strategy": "adaptive",
+            "warm_start_init_point": "yes",
+            "warm_start_bound_push": 1e-6,
+            "warm_start_mult_bound_push": 1e-6,
+            "linear_solver": "mumps",
+        },
+    }
+
+
+def _sqp_options(cfg: MPCConfig, prob: NLPProblem) -> dict:
+    """Textbook SQP with the dense qrqp QP solver and a Gauss-Newton Hessian, silent."""
+    return {
+        "print_time": False,
+        "print_header": False,
+        "print_iteration": False,
+        "print_status": False,
+        "error_on_fail": False,
+        "qpsol": "qrqp",
+        "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False,
+                          "error_on_fail": False},
+        "hess_lag": gauss_newton_hessian(prob),
+        "max_iter": cfg.max_iter,
+        "tol_pr": 1e-6,
+        "tol_du": 1e-6,
+        "min_step_size": 1e-10,
+    }
+
+
+class MPCSolver:
+    """A built NLP for one configuration; call `solve` many times with new parameters."""
+
+    def __init__(self, cfg: MPCConfig) -> None:
+        self.cfg = cfg
+        self.problem = build_problem(cfg)
+        prob = self.problem
+        nlp = {"x": prob.w, "p": prob.p, "f": prob.f, "g": prob.g}
+        opts = _ipopt_options(cfg) if cfg.solver == "ipopt" else _sqp_options(cfg, prob)
+        self.jit = bool(cfg.jit and compiler_available())
+        plugin = "ipopt" if cfg.solver == "ipopt" else "sqpmethod"
+        if self.jit:
+            # CasADi writes the generated C source into the cwd: build inside a private temp dir.
+            directory = tempfile.mkdtemp(prefix="lf-casadi-jit-")
+            try:
+                with contextlib.chdir(directory):
+                    self._nlpsol = ca.nlpsol("mpc", plugin, nlp,
+                                             {**opts, **_jit_options(directory + "/")})
+            except RuntimeError:  # compiler present but unusable: silently interpret instead
+                self.jit = False
+        if not self.jit:
+            self._nlpsol = ca.nlpsol("mpc", plugin, nlp, opts)
+        self._g = ca.Function("g", [prob.w, prob.p], [prob.g])  # feasibility check
+        self._lam_x = np.zeros(prob.n_w)
+        self._lam_g = np.zeros(prob.g.numel())
+
+    def solve(self, params: np.ndarray, w0: np.ndarray) -> SolveResult:
+        """Solve for the parameters from the initial guess w0 (warm multipliers for IPOPT)."""
+        prob = self.problem
+        kwargs = dict(x0=w0, p=params, lbx=prob.lbw, ubx=prob.ubw, lbg=prob.lbg, ubg=prob.ubg)
+        if self.cfg.solver == "ipopt":
+            kwargs.update(lam_x0=self._lam_x, lam_g0=self._lam_g)
+        t0 = time.perf_counter()
+        try:
+            sol = self._nlpsol(**kwargs)
+        except RuntimeError as exc:  # evaluation errors surface as exceptions in CasADi
+            return SolveResult(np.asarray(w0, float), float("inf"), False, 0,
+                               time.perf_counter() - t0, f"exception: {exc}")
+        seconds = time.perf_counter() - t0
+        stats = self._nlpsol.stats()
+        w = np.asarray(sol["x"]).ravel()
+        cost = float(sol["f"])
+        status = str(stats.get("return_status", ""))
+        ok = bool(stats.get("success", False)) or (
+            status in _STATIONARY and self._feasible(w, params))
+        ok = ok and bool(np.all(np.isfinite(w)))
+        if ok and self.cfg.solver == "ipopt":
+            self._lam_x = np.asarray(sol["lam_x"]).ravel()
+            self._lam_g = np.asarray(sol["lam_g"]).ravel()
+        return SolveResult(w, cost, ok, int(stats.get("iter_count", 0)), seconds, status)
+
+    def _feasible(self, w: np.ndarray, params: np.ndarray, tol: float = 1e-6) -> bool:
+        """Constraints and bounds hold at w (used when the SQP stops on a vanishing step)."""
+        prob = self.problem
+        g = np.asarray(self._g(w, params)).ravel()
+        return bool(np.all(g >= prob.lbg - tol) and np.all(g <= prob.ubg + tol)
+                    and np.all(w >= prob.lbw - tol) and np.all(w <= prob.ubw + tol))
+
+
+@functools.lru_cache(maxsize=8)
+def get_solver(cfg: MPCConfig) -> MPCSolver:
+    """The process-wide built solver for a configuration (built on first use)."""
+    return MPCSolver(cfg)
