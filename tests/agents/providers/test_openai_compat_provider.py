@@ -34,6 +34,11 @@ def _assert_no_secret(err: ProviderError, caplog: pytest.LogCaptureFixture, secr
     assert all(secret not in str(r.args) for r in caplog.records)
     # the SDK exception (its request holds the Authorization header) is not carried along
     assert err.__cause__ is None and err.__context__ is None
+    tb = err.__traceback__  # nor kept in the locals of the provider frames it passed through
+    while tb is not None:
+        if "learningflow/agents/providers/" in tb.tb_frame.f_code.co_filename:
+            assert all(secret not in repr(v) for v in tb.tb_frame.f_locals.values())
+        tb = tb.tb_next
 
 
 def test_happy_path_text_tokens_cost_and_request(openai_server, make_settings, api_key):

@@ -49,18 +49,19 @@ class OpenAICompatProvider:
     def endpoint(self) -> str:
         return f"{self.settings.base_url}/chat/completions"
 
+    def _secret(self) -> str | None:
+        """The current key, only to scrub it from server messages."""
+        return os.environ.get(self.settings.api_key_env) if self.settings.api_key_env else None
+
     def _read_key(self) -> str:
         name = self.settings.api_key_env
         if name is None:
             return _NO_KEY
         return os.environ.get(name, "")
 
-    def _key_or_fail(self) -> str | None:
+    def _require_key(self) -> None:
         name = self.settings.api_key_env
-        if name is None:
-            return None
-        key = os.environ.get(name)
-        if not key:
+        if name is not None and not os.environ.get(name):
             raise ProviderError(
                 f"LLM call to {self.endpoint} not attempted: the environment variable {name} "
                 "(settings.api_key_env) is not set. Export the API key there, or set "
@@ -69,13 +70,12 @@ class OpenAICompatProvider:
                 kind="missing_key",
                 endpoint=self.endpoint,
             )
-        return key
 
     def complete(self, messages: list[ChatMessage], *, role: str) -> ChatResult:
         """One chat completion; retries transient failures, then raises ProviderError."""
         if not messages:
             raise ValueError("complete() needs at least one message")
-        key = self._key_or_fail()
+        self._require_key()  # the key itself is never held in this frame's locals
         attempts_allowed = 1 + self.settings.max_retries
         started = time.perf_counter()
         failure: AttemptFailure | None = None
@@ -88,7 +88,7 @@ class OpenAICompatProvider:
             except openai.OpenAIError as exc:
                 # Converted here, raised outside: the SDK exception (whose request carries the
                 # Authorization header) must not ride along as __context__ of our error.
-                failure = classify(exc, timeout_s=self.settings.timeout_s, secret=key)
+                failure = classify(exc, timeout_s=self.settings.timeout_s, secret=self._secret())
             if failure is None:
                 try:
                     completion, text = parse_completion(body)
