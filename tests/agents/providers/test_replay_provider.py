@@ -8,11 +8,15 @@ import pytest
 from learningflow.agents.providers import (
     ChatProvider,
     LLMSettings,
+    OpenAICompatProvider,
     ProviderError,
+    RecordingProvider,
     ReplayProvider,
     build_provider,
 )
 from pydantic import ValidationError
+
+from tests.support import openai_server as script
 
 MSG = [{"role": "user", "content": "next?"}]
 TRANSCRIPT = [
@@ -87,3 +91,22 @@ def test_factory_needs_a_transcript_and_a_known_kind():
         build_provider("replay", LLMSettings())
     with pytest.raises(ValueError, match="unknown provider kind 'gpt'.*openai, replay"):
         build_provider("gpt", LLMSettings())
+
+
+def test_recording_over_http_replays_identically(openai_server, make_settings, tmp_path):
+    openai_server.enqueue(
+        script.completion("analysis text"), script.error(400, "bad"), script.completion("code")
+    )
+    recorder = RecordingProvider(OpenAICompatProvider(make_settings()))
+    first = recorder.complete(MSG, role="reward_analysis")
+    with pytest.raises(ProviderError):
+        recorder.complete(MSG, role="reward_generation")
+    second = recorder.complete(MSG, role="reward_generation")
+    path = recorder.save(tmp_path / "run.json")
+
+    replay = build_provider("replay", LLMSettings(replay_transcript=path))
+    assert replay.complete(MSG, role="reward_analysis").text == first.text
+    with pytest.raises(ProviderError, match="failed as recorded: .*HTTP 400: bad"):
+        replay.complete(MSG, role="reward_generation")
+    again = replay.complete(MSG, role="reward_generation")
+    assert (again.text, again.prompt_tokens) == (second.text, second.prompt_tokens)

@@ -1,8 +1,9 @@
-"""Chat providers for the agent team: OpenAI-compatible HTTP, transcript replay, one interface."""
+"""Chat providers for the agent team: OpenAI-compatible HTTP, recording, replay; one interface."""
 
 from learningflow.agents.providers.base import ChatMessage, ChatProvider, ChatResult, ProviderError
 from learningflow.agents.providers.factory import PROVIDER_KINDS, build_provider
 from learningflow.agents.providers.openai_compat import OpenAICompatProvider
+from learningflow.agents.providers.recording import RecordingProvider
 from learningflow.agents.providers.replay import ReplayProvider, TranscriptEntry, load_transcript
 from learningflow.agents.providers.settings import LLMSettings, ModelPrice
 
@@ -15,6 +16,7 @@ __all__ = [
     "ModelPrice",
     "OpenAICompatProvider",
     "ProviderError",
+    "RecordingProvider",
     "ReplayProvider",
     "TranscriptEntry",
     "build_provider",
