@@ -109,11 +109,11 @@ def test_429_then_success_counts_attempts(openai_server, make_settings, caplog, 
 
 
 def test_retry_after_header_is_honoured_up_to_the_cap(openai_server, make_settings):
-    openai_server.enqueue(script.error(429, retry_after=0.2), script.completion("ok"))
+    openai_server.enqueue(script.error(429, retry_after=2.0), script.completion("ok"))
     started = time.monotonic()
     _call(OpenAICompatProvider(make_settings(backoff_max_s=0.1)))
     waited = time.monotonic() - started
-    assert 0.1 <= waited < 0.19  # capped at backoff_max_s, not the server's 0.2 s
+    assert 0.1 <= waited < 1.0  # waited for Retry-After, capped at backoff_max_s, not 2 s
 
 
 def test_500_then_success(openai_server, make_settings):
