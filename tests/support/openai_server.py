@@ -197,6 +197,12 @@ class OpenAITestServer:
         with self._lock:
             self._queue.extend(replies)
 
+    def reset(self) -> None:
+        """Forget the script and the recorded requests (to reuse one server across tests)."""
+        with self._lock:
+            self._queue.clear()
+            self._requests.clear()
+
     @property
     def requests(self) -> list[RecordedRequest]:
         """Every request received so far, in order (a copy)."""

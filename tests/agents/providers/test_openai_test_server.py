@@ -23,6 +23,8 @@ def test_replies_in_script_order_and_records_requests(openai_server):
     assert empty.status_code == 418 and "no scripted reply" in empty.text
     assert [r.body for r in openai_server.requests] == [body] * 3
     assert openai_server.requests[0].headers["authorization"] == "Bearer k"
+    openai_server.reset()
+    assert openai_server.requests == [] and openai_server.remaining == 0
 
 
 def test_canned_reward_replies_have_the_advertised_shape():

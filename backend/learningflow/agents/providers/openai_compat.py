@@ -82,9 +82,7 @@ class OpenAICompatProvider:
         for attempt in range(1, attempts_allowed + 1):
             failure = None
             try:
-                create = self._client.chat.completions.with_raw_response.create
-                raw = create(**self._request(messages))
-                body = raw.http_response.text
+                body = self._post(messages)
             except openai.OpenAIError as exc:
                 # Converted here, raised outside: the SDK exception (whose request carries the
                 # Authorization header) must not ride along as __context__ of our error.
@@ -112,6 +110,12 @@ class OpenAICompatProvider:
             time.sleep(delay)
         assert failure is not None
         raise self._error(failure, role, attempt)
+
+    def _post(self, messages: list[ChatMessage]) -> str:
+        """One HTTP attempt, returning the raw body text; the SDK response (which holds the
+        request headers) never leaves this frame."""
+        create = self._client.chat.completions.with_raw_response.create
+        return create(**self._request(messages)).http_response.text
 
     def _request(self, messages: list[ChatMessage]) -> dict:
         request: dict = {
