@@ -70,3 +70,39 @@ def all_cell_keys() -> list[str]:
 def difficulty(cell: CurriculumCell) -> int:
     """Rank of a cell in the easy-to-hard order used by the curriculum principles."""
     return all_cell_keys().index(cell.key)
+
+
+# Surrounding vehicles per density (paper IV-A): merging counts the two main lanes nearest the
+# ramp, overtaking counts the vehicles ahead of the ego vehicle.
+VEHICLE_COUNTS: dict[str, dict[str, int]] = {
+    "merging": {"empty": 0, "low": 2, "medium": 4, "high": 8},
+    "overtaking": {"empty": 0, "low": 1, "medium": 2, "high": 3},
+}
+
+_WHERE = {
+    "merging": "on the two main-road lanes nearest the on-ramp",
+    "overtaking": "ahead of the ego vehicle on the multi-lane road",
+}
+
+_MOTION_WORDS = {
+    "defensive": "defensive drivers (long headway, gentle braking, polite lane changes)",
+    "normal": "normal drivers (highway-env's default IDM/MOBIL behaviour)",
+    "aggressive": "aggressive drivers (short headway, hard acceleration, eager lane changes)",
+    "random": "a random mix of defensive, normal and aggressive drivers",
+}
+
+
+def describe_curriculum_set(scenario: str) -> str:
+    """The curriculum set in words, for the agents' prompts (density x motion mode)."""
+    if scenario not in VEHICLE_COUNTS:
+        raise ValueError(f"unknown scenario {scenario!r}; valid scenarios: "
+                         f"{', '.join(VEHICLE_COUNTS)}")
+    counts = VEHICLE_COUNTS[scenario]
+    lines = [f"Traffic density (surrounding vehicles {_WHERE[scenario]}):"]
+    lines += [f"- {d}: {counts[d]} vehicle(s)" for d in DENSITIES]
+    lines.append("Motion mode (driving style of the surrounding vehicles):")
+    lines += [f"- {m}: {_MOTION_WORDS[m]}" for m in MOTION_MODES]
+    lines.append("A cell is written 'density/motion', e.g. 'low/normal'; "
+                 f"{len(DENSITIES) * len(MOTION_MODES)} cells, easiest first: "
+                 + ", ".join(all_cell_keys()) + ".")
+    return "\n".join(lines)

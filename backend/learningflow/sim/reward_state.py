@@ -34,6 +34,20 @@ class RewardState:
     timeout: bool = field(metadata=_var("the episode ends by timeout at this step"))
     density: str = field(metadata=_var("active curriculum traffic density: empty/low/medium/high"))
     motion: str = field(metadata=_var("active curriculum motion mode of surrounding vehicles"))
+    lateral_offset: float = field(
+        default=0.0, metadata=_var("signed offset of ego from the centre of its current lane", "m"))
+    acceleration: float = field(
+        default=0.0, metadata=_var("acceleration command applied at the end of this step", "m/s^2"))
+    steering: float = field(
+        default=0.0, metadata=_var("steering command applied at the end of this step", "rad"))
+    target_speed: float = field(
+        default=0.0, metadata=_var("reference speed chosen by the action this step", "m/s"))
+    waypoint_distance: float = field(
+        default=0.0, metadata=_var("distance from ego to the chosen waypoint along its path", "m"))
+    lane_change_requested: int = field(
+        default=0, metadata=_var("lane change asked by the action: -1 left, 0 keep, +1 right"))
+    mpc_fallbacks: int = field(
+        default=0, metadata=_var("MPC solves that failed this step (a safe brake was applied)"))
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)

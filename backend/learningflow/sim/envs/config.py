@@ -1,0 +1,42 @@
+"""Typed scenario configuration; unknown keys or values fail with the valid choices listed."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from learningflow.sim.mpc.config import MPCConfig
+
+LowLevel = Literal["mpc", "highway"]
+LOW_LEVELS: tuple[str, ...] = ("mpc", "highway")
+
+
+class ScenarioConfig(BaseModel):
+    """Settings shared by the paper scenarios (units in comments); per-scenario defaults differ."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    simulation_frequency: int = Field(15, ge=1, le=100)  # Hz, plant integration rate
+    policy_frequency: int = Field(1, ge=1, le=100)  # Hz, decisions per second
+    max_steps: int = Field(30, ge=1)  # policy steps before a timeout
+    speed_limit: float = Field(25.0, gt=0)  # m/s, v_limit of the reference-speed sub-action
+    n_obs: int = Field(6, ge=1, le=32)  # N_obs, surrounding vehicles in the observation
+    perception_distance: float = Field(150.0, gt=0)  # m, farther vehicles are not observed
+    waypoint_spacing: float = Field(10.0, gt=0)  # m, between the reference waypoints
+    low_level: LowLevel = "mpc"  # "highway" = highway-env's own P controllers (benchmark)
+    mpc: MPCConfig = MPCConfig()
+    comfort_acc: float = Field(3.0, gt=0)  # m/s^2, slope of the reference speed profile
+
+
+def validate_config(cls: type[BaseModel], overrides: dict | None, base: dict | None = None):
+    """Build a config; an unknown key fails with the list of valid keys."""
+    data = {**(base or {}), **(overrides or {})}
+    unknown = sorted(set(data) - set(cls.model_fields))
+    if unknown:
+        raise ValueError(f"unknown config key(s) {', '.join(map(repr, unknown))}; "
+                         f"valid keys: {', '.join(cls.model_fields)}")
+    try:
+        return cls.model_validate(data)
+    except ValidationError as exc:  # pydantic lists the allowed literals already
+        raise ValueError(f"invalid {cls.__name__}: {exc}") from exc
