@@ -1,0 +1,9 @@
+# One image for web, worker and migrations.
+FROM python:3.11-slim
+RUN apt-get update && apt-get install -y --no-install-recommends nodejs npm && rm -rf /var/lib/apt/lists/*
+WORKDIR /app
+COPY . .
+RUN pip install --no-cache-dir -e . flower \
+    && cd frontend && npm ci --no-audit --no-fund && npm run build
+ENV LEARNINGFLOW_DATA_DIR=/data
+EXPOSE 8000

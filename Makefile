@@ -1,0 +1,40 @@
+# LearningFlow Studio: `make run` starts the dashboard with a demo run; `make test` runs every test.
+SHELL := /bin/bash
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+BUNDLE := frontend/static/build/review.js
+
+.PHONY: run test lint assets system-deps clean help
+
+help:
+	@echo "make run    - set up, then start the web server + a Celery worker with a demo run (embedded SQLite)"
+	@echo "make test   - set up, then run ruff and the whole test suite (browser tests included)"
+
+$(STAMP): pyproject.toml
+	python3 -m venv $(VENV)
+	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	touch $@
+
+$(BUNDLE): frontend/package.json frontend/package-lock.json frontend/build.mjs $(wildcard frontend/js/*.js)
+	cd frontend && npm ci --no-audit --no-fund --loglevel=error && npm run --silent build
+
+assets: $(BUNDLE)
+
+# Debian packages the tests need: Chromium for the browser tests, docker-compose to validate the compose file.
+system-deps:
+	@if ! command -v chromium >/dev/null || ! command -v docker-compose >/dev/null; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium docker-compose >/dev/null; \
+	fi
+
+run: $(STAMP) assets
+	$(VENV)/bin/learningflow run
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check .
+
+test: $(STAMP) assets system-deps lint
+	$(PY) -m pytest -q
+
+clean:
+	rm -rf $(VENV) frontend/node_modules frontend/static/build .var

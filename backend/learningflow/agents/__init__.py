@@ -1,0 +1,1 @@
+"""The agent team: analysis, generation and reflection agents over the run memory."""

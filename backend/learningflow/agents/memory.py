@@ -1,0 +1,94 @@
+"""Run memory as plain data: what happened per stage, reward versions, reviewer feedback."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+
+OUTCOMES = ("success", "collision", "timeout")
+
+
+@dataclass(frozen=True)
+class Stat:
+    """min / mean / max of a series and its trend (least-squares slope per 100 episodes)."""
+
+    min: float
+    mean: float
+    max: float
+    trend: float
+
+    @classmethod
+    def of(cls, values: Sequence[float]) -> Stat:
+        a = np.asarray(values, dtype=float)
+        if a.size == 0:
+            return cls(0.0, 0.0, 0.0, 0.0)
+        slope = float(np.polyfit(np.arange(a.size), a, 1)[0]) * 100 if a.size > 1 else 0.0
+        return cls(float(a.min()), float(a.mean()), float(a.max()), slope)
+
+
+@dataclass(frozen=True)
+class StageSummary:
+    """One finished stage: its cell, outcome rates, return and per-component statistics."""
+
+    index: int
+    cell: str
+    episodes: int
+    rates: dict[str, float]  # outcome -> fraction of episodes
+    rates_by_cell: dict[str, dict[str, float]]  # cell actually played (eps picks) -> rates
+    ret: Stat
+    components: dict[str, Stat]
+    reward_code_hash: str = ""
+
+
+@dataclass(frozen=True)
+class ReviewerNote:
+    """A person's decision on an earlier proposal, fed into the next round's prompt."""
+
+    reviewer: str
+    action: str  # approve / edit_approve / reject
+    comment: str
+    stage_index: int
+    edited: bool = False
+
+
+@dataclass
+class Memory:
+    """Everything the reflectors and agents may know about a run so far."""
+
+    scenario: str
+    stages: list[StageSummary] = field(default_factory=list)
+    reward_versions: list[str] = field(default_factory=list)
+    feedback: list[ReviewerNote] = field(default_factory=list)
+    analyses: list[dict[str, str]] = field(default_factory=list)  # earlier analysis texts
+
+    @property
+    def cell_history(self) -> list[str]:
+        return [s.cell for s in self.stages]
+
+    @property
+    def last(self) -> StageSummary | None:
+        return self.stages[-1] if self.stages else None
+
+
+def summarize_stage(index: int, cell: str, episodes: Sequence[dict], code_hash: str = "") -> StageSummary:
+    """Aggregate episode records ({outcome, ret, components, cell}) of one stage."""
+    n = len(episodes)
+    rates = {o: (sum(e["outcome"] == o for e in episodes) / n if n else 0.0) for o in OUTCOMES}
+    by_cell: dict[str, dict[str, float]] = {}
+    for c in sorted({e["cell"] for e in episodes}):
+        sub = [e for e in episodes if e["cell"] == c]
+        by_cell[c] = {o: sum(e["outcome"] == o for e in sub) / len(sub) for o in OUTCOMES}
+    names = sorted({k for e in episodes for k in e["components"]})
+    components = {k: Stat.of([e["components"].get(k, 0.0) for e in episodes]) for k in names}
+    return StageSummary(
+        index=index,
+        cell=cell,
+        episodes=n,
+        rates=rates,
+        rates_by_cell=by_cell,
+        ret=Stat.of([e["ret"] for e in episodes]),
+        components=components,
+        reward_code_hash=code_hash,
+    )

@@ -1,0 +1,1 @@
+"""FastAPI app: JSON API, Server-Sent Events and the server-rendered pages."""

@@ -1,0 +1,44 @@
+"""The FastAPI application: routes, static assets served locally, clear errors."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import plotly
+from fastapi import FastAPI, Request
+from fastapi.responses import FileResponse, JSONResponse
+from fastapi.staticfiles import StaticFiles
+
+from learningflow import __version__
+from learningflow.api.routes import events, pages, proposals, runs
+from learningflow.settings import get_settings
+from learningflow.sim.curriculum import all_cell_keys
+from learningflow.sim.scenarios import SCENARIOS
+from learningflow.workflow import WorkflowError
+
+PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
+
+
+def create_app() -> FastAPI:
+    app = FastAPI(title="LearningFlow Studio", version=__version__)
+
+    @app.exception_handler(WorkflowError)
+    async def _workflow_error(_request: Request, exc: WorkflowError) -> JSONResponse:
+        return JSONResponse(status_code=exc.status_code, content={"detail": str(exc)})
+
+    @app.get("/health", tags=["meta"])
+    def health() -> dict:
+        return {"status": "ok", "version": __version__}
+
+    @app.get("/api/scenarios", tags=["meta"])
+    def scenarios() -> dict:
+        return {"scenarios": list(SCENARIOS), "cells": all_cell_keys()}
+
+    @app.get("/static/vendor/plotly.min.js", include_in_schema=False)
+    def plotly_js() -> FileResponse:  # plotly's own bundle from the Python package: no CDN
+        return FileResponse(PLOTLY_JS, media_type="text/javascript")
+
+    for router in (runs.router, proposals.router, events.router, pages.router):
+        app.include_router(router)
+    app.mount("/static", StaticFiles(directory=get_settings().frontend_dir / "static"), name="static")
+    return app

@@ -1,0 +1,54 @@
+"""JSON API for runs: list, create, read, episodes."""
+
+from __future__ import annotations
+
+from fastapi import APIRouter
+from sqlmodel import select
+
+from learningflow import workflow
+from learningflow.api.deps import DispatcherDep, SessionDep
+from learningflow.api.views import decision_view, decisions, latest_proposal, proposal_view, run_view
+from learningflow.schemas import RunCreate
+from learningflow.store.models import Episode, Proposal, Run
+
+router = APIRouter(prefix="/api/runs", tags=["runs"])
+
+
+@router.get("")
+def list_runs(session: SessionDep) -> list[dict]:
+    return [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
+
+
+@router.post("", status_code=201)
+def create_run(data: RunCreate, dispatcher: DispatcherDep) -> dict:
+    return run_view(workflow.create_run(data, dispatcher))
+
+
+@router.get("/{run_id}")
+def read_run(run_id: int, session: SessionDep) -> dict:
+    run = workflow.get_run(session, run_id)
+    proposal = latest_proposal(session, run_id)
+    return {
+        **run_view(run),
+        "latest_proposal": proposal_view(proposal) if proposal else None,
+        "decisions": [decision_view(d) for d in decisions(session, run_id)],
+    }
+
+
+@router.get("/{run_id}/proposals")
+def list_proposals(run_id: int, session: SessionDep) -> list[dict]:
+    workflow.get_run(session, run_id)
+    rows = session.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.id)).all()
+    return [proposal_view(p) for p in rows]
+
+
+@router.get("/{run_id}/episodes")
+def list_episodes(run_id: int, session: SessionDep, after: int = -1, limit: int = 1000) -> list[dict]:
+    workflow.get_run(session, run_id)
+    rows = session.exec(
+        select(Episode)
+        .where(Episode.run_id == run_id, Episode.index > after)
+        .order_by(Episode.index)
+        .limit(min(max(limit, 1), 10_000))
+    ).all()
+    return [e.model_dump(exclude={"id", "run_id"}) for e in rows]

@@ -1,0 +1,113 @@
+"""Embedded mode: migrate, start a local Celery worker and the web server, create a demo run."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import httpx
+
+from learningflow.settings import get_settings
+
+
+def migrate() -> None:
+    """Apply the Alembic migrations to the configured database."""
+    from alembic import command
+    from alembic.config import Config
+
+    from learningflow.settings import REPO_ROOT
+
+    command.upgrade(Config(str(REPO_ROOT / "alembic.ini")), "head")
+
+
+def worker_command(concurrency: int = 2) -> list[str]:
+    # Threads pool: SubprocVecEnv children are not allowed under prefork's daemonic processes.
+    return [
+        sys.executable,
+        "-m",
+        "celery",
+        "-A",
+        "learningflow_worker.app:celery_app",
+        "worker",
+        "--pool=threads",
+        f"--concurrency={concurrency}",
+        "--loglevel=INFO",
+        "--without-gossip",
+        "--without-mingle",
+        "--without-heartbeat",
+    ]
+
+
+def server_command(host: str, port: int) -> list[str]:
+    return [
+        sys.executable,
+        "-m",
+        "uvicorn",
+        "learningflow.api.app:create_app",
+        "--factory",
+        "--host",
+        host,
+        "--port",
+        str(port),
+    ]
+
+
+def wait_for_http(url: str, timeout_s: float = 60.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            if httpx.get(url, timeout=2).status_code == 200:
+                return
+        except httpx.HTTPError:
+            pass
+        time.sleep(0.3)
+    raise RuntimeError(f"{url} did not answer within {timeout_s:.0f} s")
+
+
+def run_embedded(host: str, port: int, demo: bool, demo_episodes: int, stage_episodes: int) -> None:
+    """Start worker + server as children; Ctrl-C (or SIGTERM) stops both cleanly."""
+    settings = get_settings()
+    settings.data_dir.mkdir(parents=True, exist_ok=True)
+    migrate()
+    env = {**os.environ, "LEARNINGFLOW_DATA_DIR": str(settings.data_dir)}
+    children = [
+        subprocess.Popen(worker_command(), env=env),
+        subprocess.Popen(server_command(host, port), env=env),
+    ]
+    base = f"http://{host}:{port}"
+
+    def stop(*_args) -> None:
+        for child in children:
+            if child.poll() is None:
+                child.send_signal(signal.SIGINT)
+        for child in children:
+            try:
+                child.wait(timeout=20)
+            except subprocess.TimeoutExpired:
+                child.kill()
+        print("LearningFlow Studio stopped.", flush=True)
+        sys.exit(0)
+
+    signal.signal(signal.SIGTERM, stop)
+    try:
+        wait_for_http(f"{base}/health")
+        if demo:
+            payload = {
+                "name": "Demo run",
+                "scenario": "merging",
+                "total_episodes": demo_episodes,
+                "stage_episodes": stage_episodes,
+                "approval_mode": "manual",
+            }
+            run = httpx.post(f"{base}/api/runs", json=payload, timeout=10).json()
+            print(f"Demo run created: {base}/runs/{run['id']}", flush=True)
+        print(f"LearningFlow Studio is running at {base}  (Ctrl-C stops it)", flush=True)
+        while all(child.poll() is None for child in children):
+            time.sleep(0.5)
+        print("a child process exited; stopping", flush=True)
+    except KeyboardInterrupt:
+        pass
+    stop()

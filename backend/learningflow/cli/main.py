@@ -1,0 +1,53 @@
+"""`learningflow`: run the studio, the web server or a worker, migrate, benchmark."""
+
+from __future__ import annotations
+
+import typer
+
+from learningflow.cli import bench, embedded
+
+app = typer.Typer(help="LearningFlow Studio: human-in-the-loop training of driving policies.", no_args_is_help=True)
+app.add_typer(bench.app, name="bench")
+
+
+@app.command()
+def run(
+    host: str = typer.Option("127.0.0.1", help="Address the web server binds (loopback by default)."),
+    port: int = typer.Option(8000, help="Port of the web server."),
+    demo: bool = typer.Option(True, help="Create a demo run on start."),
+    demo_episodes: int = typer.Option(60, help="Episode budget of the demo run."),
+    stage_episodes: int = typer.Option(20, help="Episodes per stage of the demo run."),
+) -> None:
+    """Start everything on this machine (SQLite, a local Celery worker, the web server)."""
+    embedded.run_embedded(host, port, demo, demo_episodes, stage_episodes)
+
+
+@app.command()
+def migrate() -> None:
+    """Apply the database migrations (DATABASE_URL, or the embedded SQLite file)."""
+    embedded.migrate()
+    typer.echo("database is up to date")
+
+
+@app.command()
+def serve(
+    host: str = typer.Option("127.0.0.1", help="Address to bind."),
+    port: int = typer.Option(8000, help="Port to bind."),
+) -> None:
+    """Run only the web server (a worker must run elsewhere)."""
+    import os
+
+    os.execvp(embedded.server_command(host, port)[0], embedded.server_command(host, port))
+
+
+@app.command()
+def worker(concurrency: int = typer.Option(2, help="Worker threads (stages run in parallel up to this).")) -> None:
+    """Run only a Celery worker on the configured broker."""
+    import os
+
+    cmd = embedded.worker_command(concurrency)
+    os.execvp(cmd[0], cmd)
+
+
+if __name__ == "__main__":
+    app()

@@ -1,0 +1,1 @@
+"""Staged RL training: curriculum sampling, episode recording, checkpoints (no web, no Celery)."""

@@ -1,0 +1,58 @@
+"""API payloads (typed, unknown keys rejected) shared by the HTTP routes and the CLI."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from learningflow.sim.scenarios import SCENARIOS
+
+
+class RunCreate(BaseModel):
+    """A new run: scenario, budget, stage length and approval mode."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    name: str = Field(default="", max_length=200)
+    scenario: str = "merging"
+    total_episodes: int = Field(default=200, ge=1, le=1_000_000)
+    stage_episodes: int = Field(default=20, ge=1, le=100_000)
+    approval_mode: Literal["manual", "auto"] = "manual"
+    agent_team: Literal["offline"] = "offline"
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+
+    @field_validator("scenario")
+    @classmethod
+    def _known_scenario(cls, value: str) -> str:
+        if value not in SCENARIOS:
+            raise ValueError(f"unknown scenario {value!r}; valid scenarios: {', '.join(SCENARIOS)}")
+        return value
+
+    @model_validator(mode="after")
+    def _stage_fits_budget(self) -> RunCreate:
+        if self.stage_episodes > self.total_episodes:
+            raise ValueError("stage_episodes must not exceed total_episodes")
+        return self
+
+
+class Approve(BaseModel):
+    """Approve a proposal as it is, or with edited reward code."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    reward_code: str | None = Field(default=None, max_length=50_000)
+    comment: str = Field(default="", max_length=5_000)
+
+
+class Reject(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+    comment: str = Field(min_length=1, max_length=5_000)
+
+    @field_validator("comment")
+    @classmethod
+    def _not_blank(cls, value: str) -> str:
+        if not value.strip():
+            raise ValueError("a rejection needs a comment telling the agents what to change")
+        return value

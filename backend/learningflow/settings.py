@@ -1,0 +1,42 @@
+"""Process-wide settings from the environment (pydantic-settings); embedded defaults need no services."""
+
+from __future__ import annotations
+
+from functools import lru_cache
+from pathlib import Path
+
+from pydantic import AliasChoices, Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+
+REPO_ROOT = Path(__file__).resolve().parents[2]
+
+
+class Settings(BaseSettings):
+    """Where data lives, which database and broker to use, and how the web server binds."""
+
+    model_config = SettingsConfigDict(env_prefix="LEARNINGFLOW_", extra="forbid")
+
+    data_dir: Path = REPO_ROOT / ".var"
+    database_url: str = Field(default="", validation_alias=AliasChoices("DATABASE_URL", "LEARNINGFLOW_DATABASE_URL"))
+    redis_url: str = Field(default="", validation_alias=AliasChoices("REDIS_URL", "LEARNINGFLOW_REDIS_URL"))
+    host: str = "127.0.0.1"
+    port: int = 8000
+    frontend_dir: Path = REPO_ROOT / "frontend"
+    prompts_dir: Path = REPO_ROOT / "prompts"
+    sse_poll_s: float = 0.5  # s, fallback poll of the event table when no Redis wakes us up
+
+    def resolved_database_url(self) -> str:
+        return self.database_url or f"sqlite:///{self.data_dir / 'learningflow.db'}"
+
+    @property
+    def checkpoints_dir(self) -> Path:
+        return self.data_dir / "checkpoints"
+
+    @property
+    def broker_dir(self) -> Path:
+        return self.data_dir / "broker"
+
+
+@lru_cache
+def get_settings() -> Settings:
+    return Settings()

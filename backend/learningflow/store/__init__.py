@@ -1,0 +1,1 @@
+"""Persistence: SQLModel tables and database sessions (the source of truth)."""

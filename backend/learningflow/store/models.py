@@ -1,0 +1,148 @@
+"""SQLModel tables: runs, stages, proposals, decisions, episodes, agent calls, checkpoints, events."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+from enum import StrEnum
+
+from sqlalchemy import JSON, Column, Text, UniqueConstraint
+from sqlmodel import Field, SQLModel
+
+
+def utcnow() -> datetime:
+    return datetime.now(UTC)
+
+
+class RunState(StrEnum):
+    planning = "planning"
+    awaiting_review = "awaiting_review"
+    training = "training"
+    evaluating = "evaluating"
+    paused = "paused"
+    failed = "failed"
+    done = "done"
+
+
+class ProposalStatus(StrEnum):
+    pending = "pending"
+    approved = "approved"
+    rejected = "rejected"
+    stale = "stale"
+    failed = "failed"
+
+
+class Run(SQLModel, table=True):
+    id: int | None = Field(default=None, primary_key=True)
+    name: str = Field(max_length=200)
+    scenario: str = Field(max_length=50)
+    method: str = Field(default="learningflow", max_length=50)
+    agent_team: str = Field(default="offline", max_length=50)
+    total_episodes: int
+    stage_episodes: int
+    approval_mode: str = Field(default="manual", max_length=20)
+    state: str = Field(default=RunState.planning, max_length=20, index=True)
+    episodes_done: int = 0
+    timesteps_done: int = 0
+    stages_done: int = 0
+    active_reward_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    active_cell: str = Field(default="", max_length=50)
+    error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    seed: int = 0
+    created_at: datetime = Field(default_factory=utcnow)
+    updated_at: datetime = Field(default_factory=utcnow)
+
+
+class Stage(SQLModel, table=True):
+    __table_args__ = (UniqueConstraint("run_id", "index"),)
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    index: int
+    proposal_id: int = Field(foreign_key="proposal.id")
+    state: str = Field(default="queued", max_length=20)  # queued / running / done / failed
+    episodes: int = 0
+    started_at: datetime | None = None
+    finished_at: datetime | None = None
+    error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+
+
+class Proposal(SQLModel, table=True):
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    stage_index: int  # the stage this proposal would configure
+    status: str = Field(default=ProposalStatus.pending, max_length=20)
+    team_label: str = Field(max_length=100)
+    curriculum_cell: str = Field(max_length=50)
+    curriculum_analysis: str = Field(sa_column=Column(Text, nullable=False))
+    curriculum_rationale: str = Field(sa_column=Column(Text, nullable=False))
+    reward_analysis: str = Field(sa_column=Column(Text, nullable=False))
+    reward_code: str = Field(sa_column=Column(Text, nullable=False))
+    base_reward_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    created_at: datetime = Field(default_factory=utcnow)
+
+
+class Decision(SQLModel, table=True):
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    proposal_id: int = Field(foreign_key="proposal.id", index=True)
+    action: str = Field(max_length=20)  # approve / edit_approve / reject
+    actor: str = Field(max_length=100)
+    comment: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    code_hash: str = Field(default="", max_length=64)
+    final_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    created_at: datetime = Field(default_factory=utcnow)
+
+
+class Episode(SQLModel, table=True):
+    __table_args__ = (UniqueConstraint("run_id", "index"),)
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    stage_index: int
+    index: int  # episode number within the run, from 0
+    outcome: str = Field(max_length=10)  # success / collision / timeout
+    ret: float
+    components: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
+    length: int
+    cell: str = Field(max_length=50)
+    eps_pick: bool = False
+    timestep: int
+    wall_time: float  # s since the stage started
+
+
+class AgentCall(SQLModel, table=True):
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    proposal_id: int | None = Field(default=None, foreign_key="proposal.id")
+    role: str = Field(max_length=50)
+    provider: str = Field(max_length=100)
+    model: str = Field(default="", max_length=100)
+    prompt: str = Field(sa_column=Column(Text, nullable=False))
+    response: str = Field(sa_column=Column(Text, nullable=False))
+    parsed: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
+    latency_ms: float = 0.0
+    prompt_tokens: int = 0
+    completion_tokens: int = 0
+    cost_usd: float = 0.0
+    error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    created_at: datetime = Field(default_factory=utcnow)
+
+
+class Checkpoint(SQLModel, table=True):
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    stage_index: int
+    path: str = Field(max_length=500)
+    sha256: str = Field(max_length=64)
+    episodes: int
+    timesteps: int
+    created_at: datetime = Field(default_factory=utcnow)
+
+
+class RunEvent(SQLModel, table=True):
+    """Append-only log the live pages replay from (SSE id = this id)."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    kind: str = Field(max_length=20)  # episodes / state / proposal / decision
+    payload: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
+    created_at: datetime = Field(default_factory=utcnow)

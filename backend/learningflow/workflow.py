@@ -1,0 +1,374 @@
+"""The run state machine: create, plan, review (approve / edit / reject), train a stage, finish.
+
+Every transition is one database transaction; follow-up work is handed to a Dispatcher
+(Celery in production) after the commit, so no task ever waits for a person.
+"""
+
+from __future__ import annotations
+
+import difflib
+import hashlib
+from dataclasses import asdict
+from pathlib import Path
+from typing import Protocol
+
+from sqlalchemy import update
+from sqlmodel import Session, col, delete, select
+
+from learningflow import events
+from learningflow.agents.memory import Memory, ReviewerNote, summarize_stage
+from learningflow.agents.registry import get_team
+from learningflow.agents.team import PlanningContext, plan_proposal
+from learningflow.rl.curriculum import eps_at
+from learningflow.rl.recording import EpisodeRecord
+from learningflow.rl.trainer import StageSpec, train_stage
+from learningflow.schemas import RunCreate
+from learningflow.settings import get_settings
+from learningflow.sim.scenarios import default_reward_code
+from learningflow.store.db import session_scope
+from learningflow.store.models import (
+    AgentCall,
+    Checkpoint,
+    Decision,
+    Episode,
+    Proposal,
+    ProposalStatus,
+    Run,
+    RunState,
+    Stage,
+    utcnow,
+)
+
+
+class WorkflowError(Exception):
+    status_code = 400
+
+
+class NotFound(WorkflowError):
+    status_code = 404
+
+
+class Conflict(WorkflowError):
+    status_code = 409
+
+
+class Dispatcher(Protocol):
+    """Where follow-up work goes (a Celery queue in production)."""
+
+    def plan(self, run_id: int) -> None: ...
+
+    def train(self, run_id: int, stage_index: int) -> None: ...
+
+
+def code_hash(code: str) -> str:
+    return hashlib.sha256(code.encode()).hexdigest()
+
+
+def unified_diff(old: str, new: str) -> str:
+    return "".join(difflib.unified_diff(old.splitlines(True), new.splitlines(True), "active", "proposed"))
+
+
+def _set_state(session: Session, run: Run, state: RunState, error: str = "") -> None:
+    run.state = state
+    run.error = error
+    run.updated_at = utcnow()
+    session.add(run)
+    events.record(session, run.id, "state", {"state": state, "error": error, **progress(run)})
+
+
+def progress(run: Run) -> dict:
+    return {
+        "episodes_done": run.episodes_done,
+        "total_episodes": run.total_episodes,
+        "stages_done": run.stages_done,
+        "total_stages": total_stages(run),
+    }
+
+
+def total_stages(run: Run) -> int:
+    return -(-run.total_episodes // run.stage_episodes)
+
+
+def get_run(session: Session, run_id: int) -> Run:
+    run = session.get(Run, run_id)
+    if run is None:
+        raise NotFound(f"run {run_id} does not exist")
+    return run
+
+
+def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
+    with session_scope() as session:
+        run = Run(
+            name=data.name or f"{data.scenario} run",
+            scenario=data.scenario,
+            agent_team=data.agent_team,
+            total_episodes=data.total_episodes,
+            stage_episodes=data.stage_episodes,
+            approval_mode=data.approval_mode,
+            seed=data.seed,
+            active_reward_code=default_reward_code(data.scenario),
+        )
+        session.add(run)
+        session.flush()
+        _set_state(session, run, RunState.planning)
+    events.announce(run.id)
+    dispatcher.plan(run.id)
+    return run
+
+
+def build_memory(session: Session, run: Run) -> Memory:
+    """Assemble the run memory from the stored stages, episodes, proposals and decisions."""
+    memory = Memory(scenario=run.scenario)
+    stages = session.exec(
+        select(Stage).where(Stage.run_id == run.id, Stage.state == "done").order_by(Stage.index)
+    ).all()
+    for stage in stages:
+        proposal = session.get(Proposal, stage.proposal_id)
+        rows = session.exec(select(Episode).where(Episode.run_id == run.id, Episode.stage_index == stage.index)).all()
+        eps = [{"outcome": e.outcome, "ret": e.ret, "components": e.components, "cell": e.cell} for e in rows]
+        decision = session.exec(
+            select(Decision).where(Decision.proposal_id == stage.proposal_id, Decision.action != "reject")
+        ).first()
+        final = decision.final_code if decision else proposal.reward_code
+        memory.stages.append(summarize_stage(stage.index, proposal.curriculum_cell, eps, code_hash(final)))
+        memory.reward_versions.append(final)
+    for proposal, decision in session.exec(
+        select(Proposal, Decision)
+        .where(Decision.proposal_id == Proposal.id, Proposal.run_id == run.id)
+        .order_by(Decision.id)
+    ).all():
+        if decision.actor != "auto":
+            memory.feedback.append(
+                ReviewerNote(
+                    reviewer=decision.actor,
+                    action=decision.action,
+                    comment=decision.comment,
+                    stage_index=proposal.stage_index,
+                    edited=decision.action == "edit_approve",
+                )
+            )
+        memory.analyses.append({"curriculum": proposal.curriculum_analysis, "reward": proposal.reward_analysis})
+    return memory
+
+
+def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
+    """One planning round for a run in the planning state; idempotent (no double proposals)."""
+    with session_scope() as session:
+        run = get_run(session, run_id)
+        if run.state != RunState.planning:
+            return None
+        memory = build_memory(session, run)
+        team = get_team(run.agent_team)
+        ctx = PlanningContext(
+            scenario=run.scenario,
+            stage_index=run.stages_done,
+            total_stages=total_stages(run),
+            memory=memory,
+            active_reward_code=run.active_reward_code,
+            eps=eps_at(run.stages_done),
+        )
+    draft = plan_proposal(ctx, team)
+    with session_scope() as session:
+        run = get_run(session, run_id)
+        if run.state != RunState.planning:  # someone else planned meanwhile
+            return None
+        session.exec(
+            update(Proposal)
+            .where(col(Proposal.run_id) == run_id, col(Proposal.status) == ProposalStatus.pending)
+            .values(status=ProposalStatus.stale)
+        )
+        proposal = Proposal(
+            run_id=run_id,
+            stage_index=run.stages_done,
+            team_label=team.label,
+            status=ProposalStatus.failed if draft.error else ProposalStatus.pending,
+            curriculum_cell=draft.cell,
+            curriculum_analysis=draft.curriculum_analysis,
+            curriculum_rationale=draft.curriculum_rationale,
+            reward_analysis=draft.reward_analysis,
+            reward_code=draft.reward_code,
+            base_reward_code=run.active_reward_code,
+            error=draft.error,
+        )
+        session.add(proposal)
+        session.flush()
+        for call in draft.calls:
+            reply = call.reply
+            session.add(
+                AgentCall(
+                    run_id=run_id,
+                    proposal_id=proposal.id,
+                    role=call.role,
+                    provider=reply.provider if reply else team.label,
+                    model=reply.model if reply else "",
+                    prompt=call.prompt,
+                    response=reply.text if reply else "",
+                    parsed=call.parsed,
+                    latency_ms=reply.latency_ms if reply else 0.0,
+                    prompt_tokens=reply.prompt_tokens if reply else 0,
+                    completion_tokens=reply.completion_tokens if reply else 0,
+                    cost_usd=reply.cost_usd if reply else 0.0,
+                    error=call.error,
+                )
+            )
+        events.record(session, run_id, "proposal", {"proposal_id": proposal.id, "status": proposal.status})
+        _set_state(session, run, RunState.awaiting_review, error=draft.error)
+    events.announce(run_id)
+    if run.approval_mode == "auto" and proposal.status == ProposalStatus.pending:
+        approve(proposal.id, actor="auto", dispatcher=dispatcher)
+    return proposal
+
+
+def _claim_pending(session: Session, proposal_id: int, new_status: ProposalStatus) -> tuple[Proposal, Run]:
+    """Move a pending proposal to its decided status atomically, or raise a clear 404/409."""
+    proposal = session.get(Proposal, proposal_id)
+    if proposal is None:
+        raise NotFound(f"proposal {proposal_id} does not exist")
+    run = get_run(session, proposal.run_id)
+    if proposal.status == ProposalStatus.pending and proposal.stage_index != run.stages_done:
+        proposal.status = ProposalStatus.stale
+        session.add(proposal)
+    if proposal.status != ProposalStatus.pending:
+        raise Conflict(
+            f"proposal {proposal_id} is {proposal.status}, not pending; only a pending proposal can be decided"
+        )
+    claimed = session.exec(
+        update(Proposal)
+        .where(col(Proposal.id) == proposal_id, col(Proposal.status) == ProposalStatus.pending)
+        .values(status=new_status)
+    )
+    if claimed.rowcount != 1:
+        raise Conflict(f"proposal {proposal_id} was decided by someone else a moment ago")
+    session.refresh(proposal)
+    return proposal, run
+
+
+def approve(
+    proposal_id: int, actor: str, dispatcher: Dispatcher, reward_code: str | None = None, comment: str = ""
+) -> Stage:
+    """Approve (optionally with edited code): record the decision, activate the reward, queue training."""
+    from learningflow.agents.sandbox import RewardCodeError, compile_reward
+
+    edited = reward_code is not None and reward_code.strip() != ""
+    if edited:
+        try:
+            compile_reward(reward_code)
+        except RewardCodeError as exc:
+            raise WorkflowError(f"edited reward code is rejected: {exc}") from None
+    with session_scope() as session:
+        proposal, run = _claim_pending(session, proposal_id, ProposalStatus.approved)
+        final = reward_code if edited else proposal.reward_code
+        session.add(
+            Decision(
+                run_id=run.id,
+                proposal_id=proposal.id,
+                action="edit_approve" if edited else "approve",
+                actor=actor,
+                comment=comment,
+                code_hash=code_hash(final),
+                final_code=final,
+            )
+        )
+        stage = Stage(run_id=run.id, index=run.stages_done, proposal_id=proposal.id)
+        session.add(stage)
+        run.active_reward_code = final
+        run.active_cell = proposal.curriculum_cell
+        events.record(session, run.id, "decision", {"proposal_id": proposal.id, "action": "approve", "actor": actor})
+        _set_state(session, run, RunState.training)
+    events.announce(run.id)
+    dispatcher.train(run.id, stage.index)
+    return stage
+
+
+def reject(proposal_id: int, actor: str, comment: str, dispatcher: Dispatcher) -> Decision:
+    """Reject with a comment; the agents re-plan with it in their prompts."""
+    with session_scope() as session:
+        proposal, run = _claim_pending(session, proposal_id, ProposalStatus.rejected)
+        decision = Decision(
+            run_id=run.id,
+            proposal_id=proposal.id,
+            action="reject",
+            actor=actor,
+            comment=comment,
+            code_hash=code_hash(proposal.reward_code),
+        )
+        session.add(decision)
+        events.record(session, run.id, "decision", {"proposal_id": proposal.id, "action": "reject", "actor": actor})
+        _set_state(session, run, RunState.planning)
+    events.announce(run.id)
+    dispatcher.plan(run.id)
+    return decision
+
+
+def _episode_sink(run_id: int, stage_index: int):
+    def write(batch: list[EpisodeRecord]) -> None:
+        with session_scope() as session:
+            session.add_all(Episode(run_id=run_id, stage_index=stage_index, **asdict(r)) for r in batch)
+            events.record(session, run_id, "episodes", {"episodes": [asdict(r) for r in batch]})
+        events.announce(run_id)
+
+    return write
+
+
+def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
+    """Train one approved stage; idempotent: a rerun replaces a half-written stage, a done one is skipped."""
+    settings = get_settings()
+    with session_scope() as session:
+        run = get_run(session, run_id)
+        stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == stage_index)).first()
+        if stage is None or stage.state == "done":
+            return
+        proposal = session.get(Proposal, stage.proposal_id)
+        decision = session.exec(
+            select(Decision).where(Decision.proposal_id == proposal.id, Decision.action != "reject")
+        ).one()
+        previous = session.exec(
+            select(Checkpoint).where(Checkpoint.run_id == run_id, Checkpoint.stage_index == stage_index - 1)
+        ).first()
+        session.exec(delete(Episode).where(Episode.run_id == run_id, Episode.stage_index == stage_index))
+        stage.state, stage.started_at = "running", utcnow()
+        session.add(stage)
+        remaining = run.total_episodes - run.episodes_done
+        spec = StageSpec(
+            scenario=run.scenario,
+            reward_code=decision.final_code,
+            cell=proposal.curriculum_cell,
+            episodes=min(run.stage_episodes, remaining),
+            first_episode=run.episodes_done,
+            eps=eps_at(stage_index),
+            seed=run.seed + 1000 * stage_index,
+            checkpoint_in=Path(previous.path) if previous else None,
+            checkpoint_out=settings.checkpoints_dir / f"run{run_id}" / f"stage{stage_index}.zip",
+        )
+    try:
+        result = train_stage(spec, _episode_sink(run_id, stage_index))
+    except Exception as exc:
+        with session_scope() as session:
+            run, stage = get_run(session, run_id), session.get(Stage, stage.id)
+            stage.state, stage.error = "failed", f"{type(exc).__name__}: {exc}"
+            session.add(stage)
+            _set_state(session, run, RunState.failed, error=f"stage {stage_index} failed: {type(exc).__name__}: {exc}")
+        events.announce(run_id)
+        raise
+    with session_scope() as session:
+        run, stage = get_run(session, run_id), session.get(Stage, stage.id)
+        session.add(
+            Checkpoint(
+                run_id=run_id,
+                stage_index=stage_index,
+                path=str(result.checkpoint),
+                sha256=result.sha256,
+                episodes=run.episodes_done + result.episodes,
+                timesteps=result.timesteps,
+            )
+        )
+        stage.state, stage.episodes, stage.finished_at = "done", result.episodes, utcnow()
+        session.add(stage)
+        run.episodes_done += result.episodes
+        run.timesteps_done = result.timesteps
+        run.stages_done += 1
+        finished = run.episodes_done >= run.total_episodes
+        _set_state(session, run, RunState.done if finished else RunState.planning)
+    events.announce(run_id)
+    if not finished:
+        dispatcher.plan(run_id)

@@ -1,0 +1,62 @@
+"""Shared fixtures: an isolated embedded data dir, and the live stacks (SQLite, PostgreSQL + Redis)."""
+
+from __future__ import annotations
+
+import uuid
+
+import pytest
+
+from tests.support.stack import answers, running_stack
+
+
+@pytest.fixture
+def data_dir(tmp_path, monkeypatch):
+    """Point the settings at a fresh data dir with a migrated SQLite database."""
+    from learningflow.settings import get_settings
+    from learningflow.store.db import engine_for
+
+    monkeypatch.setenv("LEARNINGFLOW_DATA_DIR", str(tmp_path / "data"))
+    monkeypatch.delenv("DATABASE_URL", raising=False)
+    monkeypatch.delenv("REDIS_URL", raising=False)
+    get_settings.cache_clear()
+    engine_for.cache_clear()
+    from learningflow.cli.embedded import migrate
+
+    migrate()
+    yield tmp_path / "data"
+    get_settings.cache_clear()
+    engine_for.cache_clear()
+
+
+@pytest.fixture(scope="module")
+def sqlite_stack(tmp_path_factory):
+    """Embedded mode for real: SQLite + kombu filesystem broker, a Celery worker and uvicorn."""
+    with running_stack(tmp_path_factory.mktemp("embedded")) as stack:
+        yield stack
+
+
+@pytest.fixture(scope="module")
+def postgres_redis_stack(tmp_path_factory):
+    """Deployed mode: PostgreSQL (own schema) and Redis (own db) on this machine; skipped if absent."""
+    if not answers("127.0.0.1", 5432):
+        pytest.skip("PostgreSQL does not answer on 127.0.0.1:5432")
+    if not answers("127.0.0.1", 6379):
+        pytest.skip("Redis does not answer on 127.0.0.1:6379")
+    import redis
+    import sqlalchemy as sa
+
+    schema = f"lf_test_{uuid.uuid4().hex[:8]}"
+    admin = sa.create_engine("postgresql+psycopg://postgres@127.0.0.1:5432/test")
+    with admin.begin() as conn:
+        conn.execute(sa.text(f"CREATE SCHEMA {schema}"))
+    redis.Redis(db=14).flushdb()
+    url = f"postgresql+psycopg://postgres@127.0.0.1:5432/test?options=-csearch_path%3D{schema}"
+    try:
+        with running_stack(
+            tmp_path_factory.mktemp("deployed"), {"DATABASE_URL": url, "REDIS_URL": "redis://127.0.0.1:6379/14"}
+        ) as stack:
+            yield stack
+    finally:
+        with admin.begin() as conn:
+            conn.execute(sa.text(f"DROP SCHEMA {schema} CASCADE"))
+        admin.dispose()

@@ -1,0 +1,45 @@
+"""The Celery app: Redis when REDIS_URL is set, else kombu's filesystem transport (no service needed)."""
+
+from __future__ import annotations
+
+from celery import Celery
+from learningflow.settings import Settings, get_settings
+
+
+def broker_config(settings: Settings) -> dict:
+    """Broker URL and options for the configured mode."""
+    if settings.redis_url:
+        # Stages must stay well under the visibility timeout or Redis redelivers them mid-run.
+        return {"broker_url": settings.redis_url, "broker_transport_options": {"visibility_timeout": 6 * 3600}}
+    queue = settings.broker_dir / "queue"
+    processed = settings.broker_dir / "processed"
+    for folder in (queue, processed):
+        folder.mkdir(parents=True, exist_ok=True)
+    return {
+        "broker_url": "filesystem://",
+        "broker_transport_options": {
+            "data_folder_in": str(queue),
+            "data_folder_out": str(queue),
+            "processed_folder": str(processed),
+            "store_processed": False,
+            "polling_interval": 0.2,  # s
+        },
+    }
+
+
+def make_celery(settings: Settings | None = None) -> Celery:
+    settings = settings or get_settings()
+    app = Celery("learningflow", include=["learningflow_worker.tasks"])
+    app.conf.update(
+        **broker_config(settings),
+        task_ignore_result=True,
+        task_acks_late=True,  # a killed worker's stage is redelivered, and stages are idempotent
+        worker_prefetch_multiplier=1,
+        task_reject_on_worker_lost=True,
+        broker_connection_retry_on_startup=True,
+        worker_hijack_root_logger=False,
+    )
+    return app
+
+
+celery_app = make_celery()
