@@ -94,7 +94,7 @@ class LearningFlowEnv(AbstractEnv):
         if options:
             raise ValueError(f"unknown reset option(s) {sorted(options)}; valid options: cell")
         obs, _ = super().reset(seed=seed)
-        return obs, {"cell": self.cell.key, "outcome": None}
+        return obs, {"cell": self.cell.key}
 
     def _reset(self) -> None:
         self._make_road()
@@ -162,7 +162,6 @@ class LearningFlowEnv(AbstractEnv):
             "crashed": bool(self.vehicle.crashed),
             "mpc_fallbacks": fallbacks,
             "mpc_fallbacks_episode": self._episode_fallbacks,
-            "outcome": None,
         }
         if collided or success or timeout:
             info["outcome"] = "collision" if collided else "success" if success else "timeout"

@@ -52,7 +52,7 @@ class OvertakingEnv(LearningFlowEnv):
         self.vehicle = ego
         n = self.vehicle_count
         # The first vehicle blocks the ego lane; the others take random lanes.
-        lanes = [self.EGO_LANE] + [int(rng.integers(self.LANES)) for _ in range(n - 1)]
+        lanes = [self.EGO_LANE] * min(n, 1) + [int(rng.integers(self.LANES)) for _ in range(n - 1)]
         lo, hi = (x0 + d for d in self.AHEAD)
         for lane_id in range(self.LANES):
             count = lanes.count(lane_id)
