@@ -45,7 +45,6 @@ class Namespace:
 
 
 MATH = Namespace("math", {n: getattr(math, n) for n in MATH_NAMES})
-NP = Namespace("np", {n: getattr(np, n) for n in NP_NAMES})
 
 _SEQUENCES = (str, list, tuple, bytes)
 _ALLOWED_ATTRS: dict[type, frozenset[str]] = {
@@ -176,6 +175,25 @@ def make_globals(budget: Budget) -> dict[str, Any]:
             raise RewardRuntimeError("sum() start must be a number; rewards are scalars")
         return sum(values, start)
 
+    def _getslice_(obj: Any, index: Any) -> Any:
+        return _sized(obj[index])
+
+    def _apply_(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
+        return fn(*args, **kwargs)
+
+    def _np(fn: Any) -> Any:
+        if not callable(fn):
+            return fn
+
+        def wrapped(*args: Any, **kwargs: Any) -> Any:
+            result = fn(*args, **kwargs)
+            if type(result) is np.ndarray:  # arrays only come from sequences: count the elements
+                budget.charge(result.size)
+            return result
+
+        wrapped.__name__ = fn.__name__
+        return wrapped
+
     def _copying(fn: Callable[..., Any]) -> Callable[..., Any]:
         def wrapped(*args: Any, **kwargs: Any) -> Any:
             result = fn(*args, **kwargs)
@@ -194,10 +212,12 @@ def make_globals(budget: Budget) -> dict[str, Any]:
         "__builtins__": curated,
         "__name__": "reward_sandbox",
         "math": MATH,
-        "np": NP,
+        "np": Namespace("np", {n: _np(getattr(np, n)) for n in NP_NAMES}),
         "_rawsum_": sum,
         "_getattr_": _getattr_,
         "_getitem_": operator.getitem,
+        "_getslice_": _getslice_,
+        "_apply_": _apply_,
         "_write_": _write_,
         "_getiter_": _getiter_,
         "_iter_unpack_sequence_": guarded_iter_unpack_sequence,

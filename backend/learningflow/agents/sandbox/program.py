@@ -121,10 +121,16 @@ def check_result(result: object) -> tuple[float, dict[str, float]]:
 @functools.lru_cache(maxsize=128)
 def compile_reward(code: str) -> RewardProgram:
     """Validate and compile reward code (cached by text); raise RewardCodeError saying what to fix."""
-    checked = parse_and_validate(code)
-    tree = restrict(checked.tree, checked.function, checked.param)
     try:
+        checked = parse_and_validate(code)
+        tree = restrict(checked.tree, checked.function, checked.param)
         bytecode = compile(tree, FILENAME, "exec")
+    except RewardCodeError:
+        raise
+    except RecursionError:
+        raise RewardCodeError(
+            "reward code is nested too deeply to check; split long expressions into variables"
+        ) from None
     except (SyntaxError, ValueError) as exc:
         raise RewardCodeError(f"reward code does not compile: {exc}") from None
     budget = Budget()

@@ -108,6 +108,9 @@ class _Guard(ast.NodeTransformer):
         if func.id == "sum" and len(node.args) == 1 and not node.keywords:
             func.id = "_rawsum_"  # one-argument sum starts at 0: it cannot concatenate sequences
             return node
+        if func.id == "_getitem_" and _has_slice(node.args[1]):
+            func.id = "_getslice_"  # a slice copies: count its elements against the budget
+            return node
         if func.id == "_write_" and _is_name_in(node.args[0], self.dicts):
             return node.args[0]  # writing items of a local dict is always allowed
         if not (func.id == "_getattr_" and len(node.args) == 2):
@@ -140,6 +143,12 @@ class _Guard(ast.NodeTransformer):
         if isinstance(op, ast.Mod) and not _is_number(left, self.param):
             return self._call("_mod_", node)
         return node
+
+
+def _has_slice(node: ast.AST) -> bool:
+    return isinstance(node, ast.Slice) or (
+        isinstance(node, ast.Tuple) and any(isinstance(e, ast.Slice) for e in node.elts)
+    )
 
 
 def _is_name_in(node: ast.AST, names: frozenset[str]) -> bool:
