@@ -27,7 +27,7 @@ LIST_METHODS: frozenset[str] = frozenset({"append", "index", "count"})
 METHOD_NAMES: frozenset[str] = DICT_METHODS | LIST_METHODS
 
 SAFE_BUILTINS: tuple[str, ...] = (
-    "abs", "min", "max", "sum", "len", "round", "float", "int", "bool",
+    "abs", "min", "max", "sum", "len", "round", "float", "int", "bool", "str",
     "range", "enumerate", "zip", "sorted", "any", "all", "dict", "list", "tuple",
     "isinstance", "True", "False", "None",
 )  # fmt: skip

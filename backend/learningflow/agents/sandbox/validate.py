@@ -87,7 +87,11 @@ def parse_and_validate(code: str) -> ValidatedReward:
         tree = ast.parse(code, filename="<reward>", mode="exec")
     except SyntaxError as exc:
         raise RewardCodeError(f"syntax error: {exc.msg}; fix the Python syntax", exc.lineno) from None
-    except (ValueError, RecursionError, MemoryError) as exc:
+    except RecursionError:
+        raise RewardCodeError(
+            "reward code is nested too deeply to parse; split long expressions into variables"
+        ) from None
+    except (ValueError, MemoryError) as exc:
         raise RewardCodeError(f"reward code cannot be parsed ({type(exc).__name__}); simplify it") from None
 
     function = _find_reward_function(tree)
