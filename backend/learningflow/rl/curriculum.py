@@ -2,26 +2,43 @@
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import gymnasium as gym
 import numpy as np
 
-from learningflow.sim.curriculum import CurriculumCell, all_cells
+from learningflow.rl.settings import EpsSchedule
+from learningflow.sim.curriculum import DENSITIES, CurriculumCell, all_cells
+
+
+def target_mix() -> list[CurriculumCell]:
+    """The target task mix of the evaluation: every density, random motion mode."""
+    return [CurriculumCell(density=d, motion="random") for d in DENSITIES]
 
 
 class EpsGreedyCurriculum(gym.Wrapper):
-    """Picks the cell of every episode on reset; no environment rebuild."""
+    """Picks the cell of every episode on reset (no environment rebuild); the pick goes into info."""
 
-    def __init__(self, env: gym.Env, cell: CurriculumCell, eps: float, seed: int):
+    def __init__(
+        self,
+        env: gym.Env,
+        cell: CurriculumCell,
+        eps: float,
+        seed: int,
+        pool: Sequence[CurriculumCell] | None = None,
+    ):
         super().__init__(env)
+        if not 0.0 <= eps <= 1.0:
+            raise ValueError(f"eps must be in [0, 1], got {eps}")
         self.cell = cell
         self.eps = eps
         self.rng = np.random.default_rng(seed)
-        self.cells = all_cells()
+        self.pool = list(pool) if pool else all_cells()
         self.eps_pick = False
 
     def reset(self, *, seed=None, options=None):
         self.eps_pick = bool(self.rng.random() < self.eps)
-        cell = self.cells[int(self.rng.integers(len(self.cells)))] if self.eps_pick else self.cell
+        cell = self.pool[int(self.rng.integers(len(self.pool)))] if self.eps_pick else self.cell
         obs, info = self.env.reset(seed=seed, options={**(options or {}), "cell": cell})
         info["eps_pick"] = self.eps_pick
         return obs, info
@@ -32,6 +49,6 @@ class EpsGreedyCurriculum(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-def eps_at(stage_index: int, start: float = 0.3, decay: float = 0.8, floor: float = 0.05) -> float:
-    """Exponential decay of eps over stages, never below `floor`."""
-    return max(floor, start * decay**stage_index)
+def eps_at(stage_index: int, schedule: EpsSchedule | None = None) -> float:
+    """eps of a stage under a schedule (default: 0.3 * 0.8**stage, floor 0.05)."""
+    return (schedule or EpsSchedule()).at(stage_index)

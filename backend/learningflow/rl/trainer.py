@@ -1,51 +1,43 @@
-"""Train PPO for one stage: load the last checkpoint, train N episodes, save atomically, return."""
+"""Train one stage: load the last checkpoint, train N episodes, save atomically, return.
+
+The learner side (weights, optimizer, replay buffer, RNG states, counters, eps) continues from
+the checkpoint; the environments are rebuilt and seeded from the stage seed, so a stage rerun
+in a fresh process reproduces it exactly (single env, CPU).
+"""
 
 from __future__ import annotations
 
-import hashlib
-import os
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 import torch
-from stable_baselines3 import PPO
-from stable_baselines3.common.vec_env import DummyVecEnv
 
-from learningflow.rl.curriculum import EpsGreedyCurriculum
+from learningflow.rl.algorithms import ALGO_CLASSES, build_model
+from learningflow.rl.checkpoint import CheckpointError, TrainState, load_model, read_checkpoint, save_checkpoint
+from learningflow.rl.envs import build_vec_env
 from learningflow.rl.recording import EpisodeSink, StageCallback
-from learningflow.sim.curriculum import CurriculumCell
-from learningflow.sim.scenarios import make_env
+from learningflow.rl.settings import AlgoSettings
+from learningflow.sim.scenarios import SCENARIOS
 
-
-class CheckpointError(RuntimeError):
-    """A checkpoint that is missing or cannot be loaded."""
-
-
-@dataclass
-class PPOSettings:
-    """Paper defaults (actor/critic 256-128, gamma 0.99, clip 0.2); n_steps small for short stages."""
-
-    n_steps: int = 128
-    batch_size: int = 64
-    n_epochs: int = 5
-    learning_rate: float = 5e-4
-    gamma: float = 0.99
-    clip_range: float = 0.2
-    net_arch: list[int] = field(default_factory=lambda: [256, 128])
+__all__ = ["CheckpointError", "StageResult", "StageSpec", "train_stage"]
 
 
 @dataclass
 class StageSpec:
     scenario: str
-    reward_code: str
-    cell: str
+    reward_code: str | None  # None: the scenario's manual reward
+    cell: str  # approved curriculum cell 'density/motion'
     episodes: int
     first_episode: int
     eps: float
     seed: int
-    checkpoint_in: Path | None
+    checkpoint_in: Path | None  # None: a fresh policy
     checkpoint_out: Path
-    ppo: PPOSettings = field(default_factory=PPOSettings)
+    algo: AlgoSettings = field(default_factory=AlgoSettings)
+    n_envs: int | None = None  # None: one env process per core
+    pool: tuple[str, ...] = ()  # cells of the random eps pick (empty: the whole curriculum set)
+    env_config: dict | None = None  # ScenarioConfig overrides, e.g. {"low_level": "highway"}
+    deterministic: bool = True  # torch deterministic algorithms
 
 
 @dataclass
@@ -54,62 +46,67 @@ class StageResult:
     timesteps: int
     checkpoint: Path
     sha256: str
+    state: TrainState | None = None
 
 
-def _build_env(spec: StageSpec):
-    from learningflow.agents.sandbox import compile_reward
-
-    def factory():
-        env = make_env(spec.scenario, reward_fn=compile_reward(spec.reward_code))
-        return EpsGreedyCurriculum(env, CurriculumCell.parse_key(spec.cell), spec.eps, seed=spec.seed)
-
-    return DummyVecEnv([factory])
+def _timestep_bound(spec: StageSpec, n_envs: int) -> int:
+    """Upper bound on the stage's timesteps; the callback stops at the episode count first."""
+    max_steps = SCENARIOS[spec.scenario].max_steps if spec.scenario in SCENARIOS else 1000
+    return 2 * (spec.episodes + n_envs) * max_steps + 10_000
 
 
 def train_stage(spec: StageSpec, sink: EpisodeSink) -> StageResult:
-    """One stage of PPO under one reward program and one approved curriculum cell."""
+    """One stage of training under one reward program and one approved curriculum cell."""
+    if spec.episodes < 1:
+        raise ValueError(f"a stage needs at least one episode, got {spec.episodes}")
     torch.set_num_threads(1)
-    env = _build_env(spec)
-    env.seed(spec.seed)
-    if spec.checkpoint_in is not None:
-        if not spec.checkpoint_in.exists():
-            raise CheckpointError(f"checkpoint {spec.checkpoint_in} is missing; rerun the previous stage")
-        try:
-            model = PPO.load(spec.checkpoint_in, env=env, device="cpu")
-        except Exception as exc:  # a truncated or foreign file
-            raise CheckpointError(f"checkpoint {spec.checkpoint_in} cannot be loaded: {exc}") from exc
-    else:
-        p = spec.ppo
-        model = PPO(
-            "MlpPolicy",
-            env,
-            n_steps=p.n_steps,
-            batch_size=p.batch_size,
-            n_epochs=p.n_epochs,
-            learning_rate=p.learning_rate,
-            gamma=p.gamma,
-            clip_range=p.clip_range,
-            policy_kwargs={"net_arch": {"pi": p.net_arch, "vf": p.net_arch}},
-            seed=spec.seed,
-            device="cpu",
-            verbose=0,
+    if spec.deterministic:
+        torch.use_deterministic_algorithms(True)
+    prior = read_checkpoint(spec.checkpoint_in) if spec.checkpoint_in is not None else None
+    algorithm = prior.state.algorithm if prior else spec.algo.algorithm
+    if prior and algorithm != spec.algo.algorithm:
+        raise CheckpointError(
+            f"checkpoint {spec.checkpoint_in} holds a {algorithm} policy, this stage asks for {spec.algo.algorithm}"
         )
-    callback = StageCallback(spec.episodes, spec.first_episode, sink)
-    model.learn(total_timesteps=10**9, callback=callback, reset_num_timesteps=False, progress_bar=False)
-    sha = save_atomically(model, spec.checkpoint_out)
-    env.close()
-    return StageResult(
-        episodes=callback.done, timesteps=int(model.num_timesteps), checkpoint=spec.checkpoint_out, sha256=sha
+    env = build_vec_env(
+        spec.scenario,
+        reward_code=spec.reward_code,
+        cell=spec.cell,
+        eps=spec.eps,
+        seed=spec.seed,
+        algorithm=algorithm,
+        n_envs=spec.n_envs,
+        pool=spec.pool,
+        env_config=spec.env_config,
     )
-
-
-def save_atomically(model: PPO, path: Path) -> str:
-    """Write to a temporary file, fsync, rename: a crash never leaves half a checkpoint."""
-    path.parent.mkdir(parents=True, exist_ok=True)
-    tmp = path.with_suffix(".tmp.zip")
-    model.save(tmp)
-    with open(tmp, "rb") as fh:
-        digest = hashlib.file_digest(fh, "sha256").hexdigest()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-    return digest
+    try:
+        if prior:
+            model = load_model(prior, ALGO_CLASSES[algorithm], env, spec.checkpoint_in)
+            base = prior.state
+        else:
+            model = build_model(spec.algo, env, spec.seed)
+            base = TrainState(algorithm=algorithm, scenario=spec.scenario, settings=spec.algo.model_dump())
+        model._last_obs = None  # the envs are new: SB3 resets (and seeds) them when learning starts
+        callback = StageCallback(spec.episodes, spec.first_episode, sink)
+        model.learn(
+            total_timesteps=_timestep_bound(spec, env.num_envs),
+            callback=callback,
+            reset_num_timesteps=False,
+            progress_bar=False,
+        )
+        state = TrainState(
+            **{
+                **asdict(base),
+                "scenario": spec.scenario,
+                "episodes": base.episodes + callback.done,
+                "timesteps": int(model.num_timesteps),
+                "stages": base.stages + 1,
+                "eps": spec.eps,
+            }
+        )
+        sha = save_checkpoint(model, state, spec.checkpoint_out)
+    finally:
+        env.close()
+    return StageResult(
+        episodes=callback.done, timesteps=state.timesteps, checkpoint=spec.checkpoint_out, sha256=sha, state=state
+    )

@@ -1,0 +1,73 @@
+"""Vectorized training environments: scenario + reward program + eps-greedy curriculum + action wrapper."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+from stable_baselines3.common.monitor import Monitor
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+
+from learningflow.rl.actions import ACTION_WRAPPERS
+from learningflow.rl.curriculum import EpsGreedyCurriculum
+from learningflow.sim.curriculum import CurriculumCell
+
+
+def default_n_envs() -> int:
+    """One environment process per core available to this process."""
+    return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
+
+
+@dataclass(frozen=True)
+class EnvFactory:
+    """Builds one training env in whichever process runs it (picklable for SubprocVecEnv)."""
+
+    scenario: str
+    reward_code: str | None  # None: the scenario's manual reward
+    cell: str
+    eps: float
+    seed: int
+    algorithm: str
+    pool: tuple[str, ...] = ()
+    env_config: tuple[tuple[str, object], ...] = ()
+
+    def __call__(self):
+        from learningflow.sim.scenarios import make_env
+
+        reward_fn = None
+        if self.reward_code is not None:
+            from learningflow.agents.sandbox import compile_reward
+
+            reward_fn = compile_reward(self.reward_code)
+        env = make_env(self.scenario, reward_fn=reward_fn, config=dict(self.env_config) or None)
+        pool = [CurriculumCell.parse_key(k) for k in self.pool] or None
+        env = EpsGreedyCurriculum(env, CurriculumCell.parse_key(self.cell), self.eps, seed=self.seed, pool=pool)
+        wrapper = ACTION_WRAPPERS[self.algorithm]
+        return Monitor(wrapper(env) if wrapper else env)
+
+
+def build_vec_env(
+    scenario: str,
+    *,
+    reward_code: str | None,
+    cell: str,
+    eps: float,
+    seed: int,
+    algorithm: str = "ppo",
+    n_envs: int | None = None,
+    pool: Sequence[str] = (),
+    env_config: dict | None = None,
+) -> VecEnv:
+    """SubprocVecEnv with one env per core (DummyVecEnv for one); env i seeds its curriculum with seed+i."""
+    CurriculumCell.parse_key(cell)  # fail here, not in a child process
+    n = n_envs or default_n_envs()
+    factories = [
+        EnvFactory(
+            scenario, reward_code, cell, eps, seed + i, algorithm, tuple(pool), tuple((env_config or {}).items())
+        )
+        for i in range(n)
+    ]
+    vec = DummyVecEnv(factories) if n == 1 else SubprocVecEnv(factories, start_method="forkserver")
+    vec.seed(seed)
+    return vec

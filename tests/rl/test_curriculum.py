@@ -1,0 +1,70 @@
+"""Epsilon-greedy curriculum: schedule, random-pick rate (statistical, fixed seed), pick recorded."""
+
+from __future__ import annotations
+
+import collections
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from learningflow.rl.curriculum import EpsGreedyCurriculum, eps_at, target_mix
+from learningflow.rl.settings import EpsSchedule
+from learningflow.sim.curriculum import CurriculumCell, all_cells
+from learningflow.sim.scenarios import make_env
+
+
+class CellEcho(gym.Env):
+    """Minimal env that reports the cell it was reset to (reset cost ~0, for 10^4 draws)."""
+
+    observation_space = gym.spaces.Discrete(1)
+    action_space = gym.spaces.Discrete(1)
+
+    def reset(self, *, seed=None, options=None):
+        return 0, {"cell": options["cell"].key}
+
+
+def test_schedule_decays_to_floor():
+    s = EpsSchedule(start=0.5, decay=0.5, floor=0.1)
+    assert [s.at(i) for i in range(4)] == [0.5, 0.25, 0.125, 0.1]
+    assert eps_at(0) == 0.3 and eps_at(100) == 0.05
+
+
+@pytest.mark.parametrize("eps", [0.0, 0.1, 0.3, 1.0])
+def test_random_pick_rate_matches_eps(eps):
+    approved = CurriculumCell(density="low", motion="normal")
+    env = EpsGreedyCurriculum(CellEcho(), approved, eps, seed=123)
+    n = 10_000
+    picks, cells = 0, collections.Counter()
+    for _ in range(n):
+        _, info = env.reset()
+        picks += info["eps_pick"]
+        if info["eps_pick"]:
+            cells[info["cell"]] += 1
+        else:
+            assert info["cell"] == approved.key
+    sd = np.sqrt(n * eps * (1 - eps))
+    assert abs(picks - n * eps) <= 4 * sd + 1e-9
+    if eps == 1.0:  # random picks are uniform over the 16 cells (chi-square, 15 dof, p~0.001 -> 37.7)
+        expected = n / len(all_cells())
+        assert set(cells) == {c.key for c in all_cells()}
+        assert sum((v - expected) ** 2 / expected for v in cells.values()) < 37.7
+
+
+def test_pool_restricts_random_picks_to_target_mix():
+    env = EpsGreedyCurriculum(CellEcho(), CurriculumCell(), 1.0, seed=0, pool=target_mix())
+    keys = {env.reset()[1]["cell"] for _ in range(200)}
+    assert keys == {"empty/random", "low/random", "medium/random", "high/random"}
+
+
+def test_applied_on_reset_without_rebuild():
+    base = make_env("overtaking", config={"low_level": "highway"})
+    env = EpsGreedyCurriculum(base, CurriculumCell(density="high", motion="normal"), 0.0, seed=0)
+    inner = env.unwrapped
+    env.reset(seed=0)
+    assert env.unwrapped is inner and inner.cell.key == "high/normal"
+    assert inner.vehicle_count == 3
+
+
+def test_eps_out_of_range_is_refused():
+    with pytest.raises(ValueError, match="eps must be in"):
+        EpsGreedyCurriculum(CellEcho(), CurriculumCell(), 1.5, seed=0)

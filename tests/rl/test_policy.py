@@ -1,0 +1,58 @@
+"""PPO defaults of the paper and the separate actor/critic learning rates."""
+
+from __future__ import annotations
+
+import pytest
+from learningflow.rl.algorithms import build_model
+from learningflow.rl.envs import build_vec_env
+from learningflow.rl.settings import AlgoSettings, parse_settings
+
+from tests.rl.helpers import FAST_ENV
+
+
+@pytest.fixture
+def env():
+    env = build_vec_env(
+        "overtaking", reward_code=None, cell="low/normal", eps=0.0, seed=0, n_envs=1, env_config=FAST_ENV
+    )
+    yield env
+    env.close()
+
+
+def test_paper_defaults():
+    s = AlgoSettings()
+    assert (s.algorithm, s.net_arch, s.gamma, s.clip_range, s.actor_lr, s.critic_lr) == (
+        "ppo",
+        (256, 128),
+        0.99,
+        0.2,
+        5e-4,
+        1e-3,
+    )
+
+
+def test_actor_and_critic_learn_at_their_own_rates(env):
+    model = build_model(AlgoSettings(n_steps=32, batch_size=16, n_epochs=1), env, seed=0)
+    policy = model.policy
+    assert [layer.out_features for layer in policy.mlp_extractor.policy_net if hasattr(layer, "out_features")] == [
+        256,
+        128,
+    ]
+    assert [layer.out_features for layer in policy.mlp_extractor.value_net if hasattr(layer, "out_features")] == [
+        256,
+        128,
+    ]
+    model.learn(64)  # SB3 resets every group's lr to the schedule value before each update
+    groups = policy.optimizer.param_groups
+    assert [g["lr"] for g in groups] == pytest.approx([5e-4, 1e-3])
+    critic = {id(p) for p in [*policy.mlp_extractor.value_net.parameters(), *policy.value_net.parameters()]}
+    assert {id(p) for p in groups[1]["params"]} == critic
+    assert not critic & {id(p) for p in groups[0]["params"]}
+    assert sum(len(g["params"]) for g in groups) == len(list(policy.parameters()))
+
+
+def test_unknown_setting_lists_valid_keys():
+    with pytest.raises(ValueError, match="unknown AlgoSettings key.*'lr'.*valid keys: algorithm"):
+        parse_settings(AlgoSettings, {"lr": 1e-3})
+    with pytest.raises(ValueError, match="algorithm"):
+        parse_settings(AlgoSettings, {"algorithm": "trpo"})
