@@ -57,6 +57,7 @@ def _flow(stack) -> None:
 def _read_events(stack, run_id: int, after: int = 0, last_event_id: int | None = None) -> list[dict]:
     """Read the event stream until it has no more stored events (stops on a short idle)."""
     headers = {"Last-Event-ID": str(last_event_id)} if last_event_id is not None else {}
+    headers.update(stack.auth_headers)
     events, current = [], {}
     try:
         with httpx.stream(

@@ -14,6 +14,7 @@ def test_create_approve_and_watch_live(browser, sqlite_stack, tmp_path):
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
     page.goto(sqlite_stack.base_url + "/")
     expect(page.get_by_text("no LLM").first).to_be_visible()
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import secrets
 import socket
 import subprocess
 import sys
@@ -29,14 +30,66 @@ def answers(host: str, port: int) -> bool:
         return False
 
 
-class Stack:
-    """A running web server + worker pair sharing one database and broker."""
+ADMIN = "admin"
 
-    def __init__(self, base_url: str, env: dict[str, str], logs: Path):
+# Creates the first admin and an API token in the stack's database; prints the token.
+_BOOTSTRAP = """
+from learningflow.auth.bootstrap import ensure_first_admin
+from learningflow.auth.service import create_token
+from learningflow.store.db import session_scope
+from learningflow.store.models import User
+from sqlmodel import select
+ensure_first_admin(lambda _msg: None)
+with session_scope() as session:
+    user = session.exec(select(User).where(User.username == "admin")).one()
+    print(create_token(session, user, "tests")[1])
+"""
+
+
+class Stack:
+    """A running web server + worker pair sharing one database and broker.
+
+    `http` is signed in as the admin (API token); `login(page)` signs a Playwright page in;
+    `client(username, password)` is a browser-like client with session cookies and CSRF header.
+    """
+
+    def __init__(self, base_url: str, env: dict[str, str], logs: Path, token: str):
         self.base_url = base_url
         self.env = env
         self.logs = logs
-        self.http = httpx.Client(base_url=base_url, timeout=30)
+        self.admin = (ADMIN, env["LEARNINGFLOW_ADMIN_PASSWORD"])
+        self.token = token
+        self.auth_headers = {"Authorization": f"Bearer {token}"}
+        self.http = httpx.Client(base_url=base_url, timeout=30, headers=self.auth_headers)
+        self.anonymous = httpx.Client(base_url=base_url, timeout=30)
+
+    def client(self, username: str, password: str) -> httpx.Client:
+        """Log in through the login form like a browser; the client sends the CSRF header on every request."""
+        client = httpx.Client(base_url=self.base_url, timeout=30)
+        response = client.post("/login", data={"username": username, "password": password})
+        assert response.status_code == 303, f"login as {username} failed: {response.status_code} {response.text[:200]}"
+        client.headers["X-CSRF-Token"] = client.cookies["lf_csrf"]
+        return client
+
+    def add_user(self, username: str, role: str, password: str | None = None) -> tuple[str, str]:
+        """Create an account through the admin API (idempotent per username); returns its credentials."""
+        password = password or secrets.token_urlsafe(12)
+        response = self.http.post("/api/users", json={"username": username, "password": password, "role": role})
+        if response.status_code == 409:  # exists: reset its password and role
+            user = next(u for u in self.http.get("/api/users").json() if u["username"] == username)
+            self.http.patch(f"/api/users/{user['id']}", json={"password": password, "role": role}).raise_for_status()
+        else:
+            response.raise_for_status()
+        return username, password
+
+    def login(self, page, username: str | None = None, password: str | None = None) -> None:
+        """Sign a Playwright page in through the login form (as the admin by default)."""
+        username, password = (username, password) if username else self.admin
+        page.goto(self.base_url + "/login")
+        page.fill("input[name=username]", username)
+        page.fill("input[name=password]", password)
+        page.click("#login-form button[type=submit]")
+        page.wait_for_url(lambda url: "/login" not in url)
 
     def wait_for(self, predicate, timeout: float = 180.0, interval: float = 0.5, what: str = "condition"):
         """Poll `predicate()` until it returns a truthy value."""
@@ -60,6 +113,7 @@ class Stack:
 def _env(data_dir: Path, extra: dict[str, str]) -> dict[str, str]:
     env = {k: v for k, v in os.environ.items() if k not in {"DATABASE_URL", "REDIS_URL"}}
     env.update({"LEARNINGFLOW_DATA_DIR": str(data_dir), "PYTHONUNBUFFERED": "1", **extra})
+    env.setdefault("LEARNINGFLOW_ADMIN_PASSWORD", secrets.token_urlsafe(12))
     return env
 
 
@@ -70,6 +124,7 @@ def running_stack(data_dir: Path, extra_env: dict[str, str] | None = None, worke
     env = _env(data_dir, extra_env or {})
     py = sys.executable
     subprocess.run([py, "-m", "learningflow.cli.main", "migrate"], env=env, check=True, cwd=REPO, capture_output=True)
+    boot = subprocess.run([py, "-c", _BOOTSTRAP], env=env, check=True, cwd=REPO, capture_output=True, text=True)
     port = free_port()
     procs = []
     logs = data_dir / "logs"
@@ -91,7 +146,7 @@ def running_stack(data_dir: Path, extra_env: dict[str, str] | None = None, worke
             stderr=subprocess.STDOUT,
         )
     )
-    stack = Stack(f"http://127.0.0.1:{port}", env, logs)
+    stack = Stack(f"http://127.0.0.1:{port}", env, logs, boot.stdout.strip().splitlines()[-1])
     try:
         stack.wait_for(lambda: _healthy(stack), timeout=60, interval=0.2, what="server health")
         yield stack
@@ -104,6 +159,7 @@ def running_stack(data_dir: Path, extra_env: dict[str, str] | None = None, worke
             except subprocess.TimeoutExpired:
                 p.kill()
         stack.http.close()
+        stack.anonymous.close()
 
 
 def _healthy(stack: Stack) -> bool:

@@ -5,12 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import plotly
-from fastapi import FastAPI, Request
+from fastapi import Depends, FastAPI, Request
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from learningflow import __version__
-from learningflow.api.routes import events, pages, proposals, runs
+from learningflow.api import auth
+from learningflow.api.routes import auth as auth_routes
+from learningflow.api.routes import events, pages, proposals, runs, users
 from learningflow.settings import get_settings
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
@@ -20,7 +22,9 @@ PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 
 
 def create_app() -> FastAPI:
-    app = FastAPI(title="LearningFlow Studio", version=__version__)
+    # Every route passes the role check of learningflow.auth.policy (public, viewer, reviewer or admin).
+    app = FastAPI(title="LearningFlow Studio", version=__version__, dependencies=[Depends(auth.authorize)])
+    auth.install(app)
 
     @app.exception_handler(WorkflowError)
     async def _workflow_error(_request: Request, exc: WorkflowError) -> JSONResponse:
@@ -38,7 +42,7 @@ def create_app() -> FastAPI:
     def plotly_js() -> FileResponse:  # plotly's own bundle from the Python package: no CDN
         return FileResponse(PLOTLY_JS, media_type="text/javascript")
 
-    for router in (runs.router, proposals.router, events.router, pages.router):
+    for router in (runs.router, proposals.router, events.router, pages.router, auth_routes.router, users.router):
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=get_settings().frontend_dir / "static"), name="static")
     return app

@@ -5,9 +5,11 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import Annotated
 
-from fastapi import Depends
+from fastapi import Depends, Request
 from sqlmodel import Session
 
+from learningflow.api.auth import NotAuthenticated
+from learningflow.auth.service import Principal
 from learningflow.store.db import get_engine
 from learningflow.workflow import Dispatcher
 
@@ -23,11 +25,20 @@ def get_dispatcher() -> Dispatcher:
     return CeleryDispatcher()
 
 
-def get_actor() -> str:
-    """Who decides; a fixed local reviewer until accounts exist."""
-    return "local reviewer"
+def get_principal(request: Request) -> Principal:
+    """The signed-in caller, as resolved by `api.auth.authorize` for this request."""
+    principal = getattr(request.state, "user", None)
+    if principal is None:
+        raise NotAuthenticated()
+    return principal
+
+
+def get_actor(principal: Annotated[Principal, Depends(get_principal)]) -> str:
+    """Who decides: the signed-in user's name, recorded on every decision."""
+    return principal.username
 
 
 SessionDep = Annotated[Session, Depends(get_session)]
 DispatcherDep = Annotated[Dispatcher, Depends(get_dispatcher)]
 ActorDep = Annotated[str, Depends(get_actor)]
+PrincipalDep = Annotated[Principal, Depends(get_principal)]

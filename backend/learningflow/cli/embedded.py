@@ -67,11 +67,24 @@ def wait_for_http(url: str, timeout_s: float = 60.0) -> None:
     raise RuntimeError(f"{url} did not answer within {timeout_s:.0f} s")
 
 
+def create_demo_run(payload: dict):
+    """Create the demo run in this process (the API would need a login)."""
+    from learningflow_worker.dispatch import CeleryDispatcher
+
+    from learningflow import workflow
+    from learningflow.schemas import RunCreate
+
+    return workflow.create_run(RunCreate.model_validate(payload), CeleryDispatcher())
+
+
 def run_embedded(host: str, port: int, demo: bool, demo_episodes: int, stage_episodes: int) -> None:
     """Start worker + server as children; Ctrl-C (or SIGTERM) stops both cleanly."""
     settings = get_settings()
     settings.data_dir.mkdir(parents=True, exist_ok=True)
     migrate()
+    from learningflow.auth.bootstrap import ensure_first_admin
+
+    ensure_first_admin()  # random password printed once, or LEARNINGFLOW_ADMIN_PASSWORD
     env = {**os.environ, "LEARNINGFLOW_DATA_DIR": str(settings.data_dir)}
     children = [
         subprocess.Popen(worker_command(), env=env),
@@ -102,8 +115,8 @@ def run_embedded(host: str, port: int, demo: bool, demo_episodes: int, stage_epi
                 "stage_episodes": stage_episodes,
                 "approval_mode": "manual",
             }
-            run = httpx.post(f"{base}/api/runs", json=payload, timeout=10).json()
-            print(f"Demo run created: {base}/runs/{run['id']}", flush=True)
+            run = create_demo_run(payload)
+            print(f"Demo run created: {base}/runs/{run.id}", flush=True)
         print(f"LearningFlow Studio is running at {base}  (Ctrl-C stops it)", flush=True)
         while all(child.poll() is None for child in children):
             time.sleep(0.5)

@@ -4,10 +4,11 @@ from __future__ import annotations
 
 import typer
 
-from learningflow.cli import bench, embedded
+from learningflow.cli import bench, embedded, users
 
 app = typer.Typer(help="LearningFlow Studio: human-in-the-loop training of driving policies.", no_args_is_help=True)
 app.add_typer(bench.app, name="bench")
+app.add_typer(users.app, name="users")
 
 
 @app.command()
@@ -36,6 +37,11 @@ def serve(
 ) -> None:
     """Run only the web server (a worker must run elsewhere)."""
     import os
+
+    from learningflow.auth.bootstrap import ensure_first_admin
+    from learningflow.settings import get_settings
+
+    ensure_first_admin(typer.echo, require_configured=bool(get_settings().database_url))
 
     os.execvp(embedded.server_command(host, port)[0], embedded.server_command(host, port))
 

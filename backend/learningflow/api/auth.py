@@ -1,0 +1,183 @@
+"""Web side of accounts: who is calling (session cookie or bearer token), the role check on every route,
+CSRF on every state-changing browser request, and clear errors (401 / 403 / 413 / 503)."""
+
+from __future__ import annotations
+
+import logging
+from urllib.parse import quote, urlsplit
+
+from fastapi import FastAPI, Request
+from fastapi.responses import JSONResponse, RedirectResponse, Response
+from sqlalchemy.exc import OperationalError
+from sqlmodel import Session
+from starlette.concurrency import run_in_threadpool
+from starlette.types import ASGIApp, Message, Receive, Scope, Send
+
+from learningflow.auth import policy, service
+from learningflow.auth.settings import get_auth_settings
+from learningflow.store.db import get_engine
+
+log = logging.getLogger(__name__)
+
+SESSION_COOKIE = "lf_session"
+CSRF_COOKIE = "lf_csrf"
+CSRF_HEADER = "x-csrf-token"
+CSRF_FIELD = "csrf_token"
+MAX_BODY_BYTES = 1_000_000  # the largest request body accepted (reward code is far smaller)
+
+
+class NotAuthenticated(Exception):
+    """No valid session or token."""
+
+
+class Forbidden(Exception):
+    """Signed in, but not allowed (role too low, or CSRF / origin check failed)."""
+
+
+def _bearer(request: Request) -> str:
+    scheme, _, value = request.headers.get("authorization", "").partition(" ")
+    return value.strip() if scheme.lower() == "bearer" else ""
+
+
+def _resolve(request: Request) -> service.Principal | None:
+    token, cookie = _bearer(request), request.cookies.get(SESSION_COOKIE, "")
+    if not token and not cookie:
+        return None
+    with Session(get_engine()) as session:
+        if token:
+            return service.resolve_token(session, token)
+        return service.resolve_session(session, cookie)
+
+
+def _same_origin(request: Request) -> bool:
+    origin = request.headers.get("origin")
+    return origin is None or urlsplit(origin).netloc == request.headers.get("host", "")
+
+
+async def _check_csrf(request: Request, principal: service.Principal) -> None:
+    presented = request.headers.get(CSRF_HEADER, "")
+    if not presented and request.headers.get("content-type", "").startswith(
+        ("application/x-www-form-urlencoded", "multipart/form-data")
+    ):
+        presented = str((await request.form()).get(CSRF_FIELD, ""))
+    if not service.csrf_matches(principal.session_token, presented):
+        raise Forbidden("CSRF check failed: reload the page and try again (send the X-CSRF-Token header)")
+
+
+async def authorize(request: Request) -> None:
+    """App-wide dependency: every route is checked against `auth.policy` before it runs."""
+    route = request.scope.get("route")
+    path = getattr(route, "path_format", request.url.path)
+    needed = policy.required_role(request.method, path)
+    principal = await run_in_threadpool(_resolve, request)
+    request.state.user = principal
+    if request.method not in policy.SAFE_METHODS and not _same_origin(request):
+        raise Forbidden("cross-origin request refused")
+    if needed is None:
+        return
+    if principal is None:
+        raise NotAuthenticated()
+    if request.method not in policy.SAFE_METHODS and principal.via == "session":
+        await _check_csrf(request, principal)
+    if not policy.allows(principal.role, needed):
+        raise Forbidden(f"this needs the {needed} role; {principal.username} is {principal.role}")
+
+
+def cookie_secure(request: Request) -> bool:
+    configured = get_auth_settings().cookie_secure
+    return request.url.scheme == "https" if configured is None else configured
+
+
+def set_login_cookies(response: Response, request: Request, session_token: str) -> None:
+    secure, max_age = cookie_secure(request), int(get_auth_settings().session_hours * 3600)
+    response.set_cookie(
+        SESSION_COOKIE, session_token, max_age=max_age, httponly=True, samesite="lax", secure=secure, path="/"
+    )
+    # Readable by the page's JS, which echoes it in X-CSRF-Token (double submit, bound to the session by HMAC).
+    response.set_cookie(
+        CSRF_COOKIE,
+        service.csrf_token(session_token),
+        max_age=max_age,
+        httponly=False,
+        samesite="strict",
+        secure=secure,
+        path="/",
+    )
+
+
+def clear_login_cookies(response: Response) -> None:
+    response.delete_cookie(SESSION_COOKIE, path="/")
+    response.delete_cookie(CSRF_COOKIE, path="/")
+
+
+def template_context(request: Request) -> dict:
+    """Jinja context for every page: the signed-in user and the CSRF token for forms."""
+    principal = getattr(request.state, "user", None)
+    token = service.csrf_token(principal.session_token) if principal and principal.session_token else ""
+    return {"current_user": principal, "csrf_token": token}
+
+
+class BodyLimit:
+    """Refuse request bodies over `limit` bytes with a 413 before any route reads them."""
+
+    def __init__(self, app: ASGIApp, limit: int = MAX_BODY_BYTES):
+        self.app, self.limit = app, limit
+
+    async def __call__(self, scope: Scope, receive: Receive, send: Send) -> None:
+        if scope["type"] != "http":
+            return await self.app(scope, receive, send)
+        declared = dict(scope["headers"]).get(b"content-length")
+        if declared is not None and declared.isdigit() and int(declared) > self.limit:
+            return await self._too_large(scope, receive, send)
+        seen = 0
+
+        async def limited() -> Message:
+            nonlocal seen
+            message = await receive()
+            seen += len(message.get("body", b""))
+            if seen > self.limit:
+                raise _TooLarge()
+            return message
+
+        try:
+            await self.app(scope, limited, send)
+        except _TooLarge:
+            await self._too_large(scope, receive, send)
+
+    async def _too_large(self, scope: Scope, receive: Receive, send: Send) -> None:
+        detail = f"request body is larger than {self.limit} bytes; send less"
+        await JSONResponse({"detail": detail}, status_code=413)(scope, receive, send)
+
+
+class _TooLarge(Exception):
+    pass
+
+
+def install(app: FastAPI) -> None:
+    """Register the error handlers and the body limit (the `authorize` dependency is set in create_app)."""
+
+    @app.exception_handler(NotAuthenticated)
+    async def _anonymous(request: Request, _exc: NotAuthenticated) -> Response:
+        if request.method == "GET" and not request.url.path.startswith("/api/"):
+            target = request.url.path + (f"?{request.url.query}" if request.url.query else "")
+            return RedirectResponse(f"/login?next={quote(target, safe='')}", status_code=303)
+        return JSONResponse(
+            {"detail": "sign in first: log in, or send an API token as 'Authorization: Bearer <token>'"},
+            status_code=401,
+            headers={"WWW-Authenticate": "Bearer"},
+        )
+
+    @app.exception_handler(Forbidden)
+    async def _forbidden(_request: Request, exc: Forbidden) -> Response:
+        return JSONResponse({"detail": str(exc)}, status_code=403)
+
+    @app.exception_handler(OperationalError)
+    async def _db_down(_request: Request, exc: OperationalError) -> Response:
+        log.warning("database unavailable: %s", exc.orig)
+        return JSONResponse(
+            {"detail": "the database is unavailable right now; nothing was changed, try again shortly"},
+            status_code=503,
+            headers={"Retry-After": "5"},
+        )
+
+    app.add_middleware(BodyLimit)
