@@ -19,8 +19,10 @@ class RunCreate(BaseModel):
     total_episodes: int = Field(default=200, ge=1, le=1_000_000)
     stage_episodes: int = Field(default=20, ge=1, le=100_000)
     approval_mode: Literal["manual", "auto"] = "manual"
-    agent_team: Literal["offline"] = "offline"
+    agent_team: Literal["offline", "openai", "replay"] = "offline"
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    reward_candidates: int = Field(default=1, ge=1, le=16)  # K reward programs per round
+    rank_episodes: int = Field(default=4, ge=1, le=1000)  # short evaluation per candidate when K > 1
 
     @field_validator("scenario")
     @classmethod

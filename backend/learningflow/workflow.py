@@ -16,9 +16,10 @@ from sqlalchemy import update
 from sqlmodel import Session, col, delete, select
 
 from learningflow import events
-from learningflow.agents.memory import Memory, ReviewerNote, summarize_stage
+from learningflow.agents.memory import Analysis, Memory, ReviewerNote, RewardVersion, summarize_stage
+from learningflow.agents.ranking import ShortEvaluation
 from learningflow.agents.registry import get_team
-from learningflow.agents.team import PlanningContext, plan_proposal
+from learningflow.agents.team import PlanningContext, PlanningPaused, plan_proposal
 from learningflow.rl.curriculum import eps_at
 from learningflow.rl.recording import EpisodeRecord
 from learningflow.rl.trainer import StageSpec, train_stage
@@ -106,6 +107,8 @@ def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
             stage_episodes=data.stage_episodes,
             approval_mode=data.approval_mode,
             seed=data.seed,
+            reward_candidates=data.reward_candidates,
+            rank_episodes=data.rank_episodes,
             active_reward_code=default_reward_code(data.scenario),
         )
         session.add(run)
@@ -130,35 +133,50 @@ def build_memory(session: Session, run: Run) -> Memory:
             select(Decision).where(Decision.proposal_id == stage.proposal_id, Decision.action != "reject")
         ).first()
         final = decision.final_code if decision else proposal.reward_code
+        edited = decision is not None and decision.action == "edit_approve"
         memory.stages.append(summarize_stage(stage.index, proposal.curriculum_cell, eps, code_hash(final)))
-        memory.reward_versions.append(final)
+        memory.reward_versions.append(
+            RewardVersion(
+                stage_index=stage.index,
+                code=final,
+                code_hash=code_hash(final),
+                author=f"reviewer {decision.actor}" if edited else proposal.team_label,
+            )
+        )
     for proposal, decision in session.exec(
         select(Proposal, Decision)
         .where(Decision.proposal_id == Proposal.id, Proposal.run_id == run.id)
         .order_by(Decision.id)
     ).all():
         if decision.actor != "auto":
+            edited = decision.action == "edit_approve"
             memory.feedback.append(
                 ReviewerNote(
                     reviewer=decision.actor,
                     action=decision.action,
                     comment=decision.comment,
                     stage_index=proposal.stage_index,
-                    edited=decision.action == "edit_approve",
+                    edited=edited,
+                    edit_diff=unified_diff(proposal.reward_code, decision.final_code) if edited else "",
                 )
             )
-        memory.analyses.append({"curriculum": proposal.curriculum_analysis, "reward": proposal.reward_analysis})
+        if proposal.curriculum_analysis or proposal.reward_analysis:
+            analysis = Analysis(proposal.stage_index, proposal.curriculum_analysis, proposal.reward_analysis)
+            memory.analyses.append(analysis)
     return memory
 
 
 def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
-    """One planning round for a run in the planning state; idempotent (no double proposals)."""
+    """One planning round for a run in the planning state; idempotent (no double proposals).
+
+    A provider failure after its retries (or a broken sandbox) pauses the run with the reason in
+    run.error; the calls made so far are stored and `resume` plans again.
+    """
     with session_scope() as session:
         run = get_run(session, run_id)
         if run.state != RunState.planning:
             return None
         memory = build_memory(session, run)
-        team = get_team(run.agent_team)
         ctx = PlanningContext(
             scenario=run.scenario,
             stage_index=run.stages_done,
@@ -166,8 +184,18 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
             memory=memory,
             active_reward_code=run.active_reward_code,
             eps=eps_at(run.stages_done),
+            reward_candidates=run.reward_candidates,
         )
-    draft = plan_proposal(ctx, team)
+        ranker = _ranker(session, run) if run.reward_candidates > 1 else None
+        agent_team = run.agent_team
+    try:
+        team = get_team(agent_team)
+    except Exception as exc:  # bad LLM settings: the person fixes the environment and resumes
+        return _pause(run_id, f"agent team {agent_team!r} cannot be set up: {exc}", [], agent_team)
+    try:
+        draft = plan_proposal(ctx, team, ranker)
+    except PlanningPaused as exc:
+        return _pause(run_id, exc.reason, exc.calls, team.label)
     with session_scope() as session:
         run = get_run(session, run_id)
         if run.state != RunState.planning:  # someone else planned meanwhile
@@ -189,34 +217,77 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
             reward_code=draft.reward_code,
             base_reward_code=run.active_reward_code,
             error=draft.error,
+            candidates=[asdict(c) for c in draft.candidates],
         )
         session.add(proposal)
         session.flush()
-        for call in draft.calls:
-            reply = call.reply
-            session.add(
-                AgentCall(
-                    run_id=run_id,
-                    proposal_id=proposal.id,
-                    role=call.role,
-                    provider=reply.provider if reply else team.label,
-                    model=reply.model if reply else "",
-                    prompt=call.prompt,
-                    response=reply.text if reply else "",
-                    parsed=call.parsed,
-                    latency_ms=reply.latency_ms if reply else 0.0,
-                    prompt_tokens=reply.prompt_tokens if reply else 0,
-                    completion_tokens=reply.completion_tokens if reply else 0,
-                    cost_usd=reply.cost_usd if reply else 0.0,
-                    error=call.error,
-                )
-            )
+        _store_calls(session, run_id, proposal.id, draft.calls, team.label)
         events.record(session, run_id, "proposal", {"proposal_id": proposal.id, "status": proposal.status})
         _set_state(session, run, RunState.awaiting_review, error=draft.error)
     events.announce(run_id)
     if run.approval_mode == "auto" and proposal.status == ProposalStatus.pending:
         approve(proposal.id, actor="auto", dispatcher=dispatcher)
     return proposal
+
+
+def _ranker(session: Session, run: Run) -> ShortEvaluation:
+    """The short evaluation ranking K reward candidates, from the run's latest checkpoint."""
+    previous = session.exec(
+        select(Checkpoint).where(Checkpoint.run_id == run.id, Checkpoint.stage_index == run.stages_done - 1)
+    ).first()
+    return ShortEvaluation(
+        scenario=run.scenario,
+        checkpoint_in=Path(previous.path) if previous else None,
+        episodes=run.rank_episodes,
+        eps=0.0,
+        seed=run.seed + 1000 * run.stages_done + 7,
+    )
+
+
+def _store_calls(session: Session, run_id: int, proposal_id: int | None, calls, label: str) -> None:
+    for call in calls:
+        reply = call.reply
+        session.add(
+            AgentCall(
+                run_id=run_id,
+                proposal_id=proposal_id,
+                role=call.role,
+                provider=reply.provider if reply else label,
+                model=reply.model if reply else "",
+                prompt=call.prompt,
+                response=reply.text if reply else "",
+                parsed=call.parsed,
+                latency_ms=reply.latency_ms if reply else 0.0,
+                prompt_tokens=reply.prompt_tokens if reply else 0,
+                completion_tokens=reply.completion_tokens if reply else 0,
+                cost_usd=reply.cost_usd if reply else 0.0,
+                error=call.error,
+            )
+        )
+
+
+def _pause(run_id: int, reason: str, calls, label: str) -> None:
+    """Park a planning run in `paused` with a reason for a person; the calls so far are kept."""
+    with session_scope() as session:
+        run = get_run(session, run_id)
+        if run.state != RunState.planning:
+            return None
+        _store_calls(session, run_id, None, calls, label)
+        _set_state(session, run, RunState.paused, error=reason)
+    events.announce(run_id)
+    return None
+
+
+def resume(run_id: int, dispatcher: Dispatcher) -> Run:
+    """Take a paused run back to planning and queue a planning round (409 unless it is paused)."""
+    with session_scope() as session:
+        run = get_run(session, run_id)
+        if run.state != RunState.paused:
+            raise Conflict(f"run {run_id} is {run.state}, not paused; only a paused run can be resumed")
+        _set_state(session, run, RunState.planning)
+    events.announce(run_id)
+    dispatcher.plan(run_id)
+    return run
 
 
 def _claim_pending(session: Session, proposal_id: int, new_status: ProposalStatus) -> tuple[Proposal, Run]:

@@ -51,6 +51,26 @@ class ReviewerNote:
     comment: str
     stage_index: int
     edited: bool = False
+    edit_diff: str = ""  # unified diff proposed -> what the reviewer approved, when edited
+
+
+@dataclass(frozen=True)
+class RewardVersion:
+    """The reward code a stage trained under, and who wrote its final form."""
+
+    stage_index: int
+    code: str
+    code_hash: str
+    author: str  # the agent team's label, or the reviewer who edited it
+
+
+@dataclass(frozen=True)
+class Analysis:
+    """The analysis agents' texts of one earlier proposal (A_n of the paper's eqs. 10 and 11)."""
+
+    stage_index: int
+    curriculum: str
+    reward: str
 
 
 @dataclass
@@ -59,9 +79,9 @@ class Memory:
 
     scenario: str
     stages: list[StageSummary] = field(default_factory=list)
-    reward_versions: list[str] = field(default_factory=list)
+    reward_versions: list[RewardVersion] = field(default_factory=list)
     feedback: list[ReviewerNote] = field(default_factory=list)
-    analyses: list[dict[str, str]] = field(default_factory=list)  # earlier analysis texts
+    analyses: list[Analysis] = field(default_factory=list)  # earlier analysis texts, oldest first
 
     @property
     def cell_history(self) -> list[str]:
@@ -70,6 +90,10 @@ class Memory:
     @property
     def last(self) -> StageSummary | None:
         return self.stages[-1] if self.stages else None
+
+    @property
+    def last_analysis(self) -> Analysis | None:
+        return self.analyses[-1] if self.analyses else None
 
 
 def summarize_stage(index: int, cell: str, episodes: Sequence[dict], code_hash: str = "") -> StageSummary:

@@ -143,4 +143,4 @@ class OfflineTeam:
 
     def _reward_generation(self, ctx: PlanningContext) -> str:
         coefficients, _ = reward_coefficients(ctx.memory, ctx.scenario)
-        return render("offline/reward_generation.md.j2", coefficients=coefficients)
+        return render("offline/reward_generation.md.j2", coefficients=coefficients, scenario=ctx.scenario)

@@ -1,22 +1,27 @@
 """The planning round of the paper's equations (10) and (11), shared by every agent team.
 
-Reflectors turn memory into feedback; analysis agents (optional: the "w/o AP" ablation)
-write key points; generation agents answer in a fixed format that is decoded and checked
-here, with bounded re-asks on a decode or sandbox failure.
+Reflectors turn memory into feedback (P_f); analysis agents (optional: the "w/o AP" ablation)
+write key points from the history and their previous analysis (A_n -> A_{n+1}); generation
+agents answer in a fixed format that is decoded (D_C, D_R) and checked here, with bounded
+re-asks that feed the error back. K reward candidates can be drawn and ranked.
 """
 
 from __future__ import annotations
 
 import time
+from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Protocol
 
 from learningflow.agents.decoding import DecodeError, decode_curriculum
 from learningflow.agents.memory import Memory
-from learningflow.agents.prompts import render
+from learningflow.agents.prompts import render, select
+from learningflow.agents.providers import ProviderError
 from learningflow.sim.curriculum import DENSITIES, MOTION_MODES, all_cell_keys
 from learningflow.sim.reward_state import accessible_variables_listing
 from learningflow.sim.scenarios import get_scenario
+
+PREVIOUS_REWARD_VERSIONS = 2  # earlier reward programs quoted in full in the reward reflection
 
 
 @dataclass
@@ -30,7 +35,9 @@ class PlanningContext:
     active_reward_code: str
     eps: float
     with_analysis: bool = True
-    max_reasks: int = 2
+    max_reasks: int = 2  # re-asks after a decode or sandbox failure, per generation
+    reward_candidates: int = 1  # K reward programs drawn per round (Eureka samples 16)
+    dry_run: bool = True  # check each reward program in the limited child process
 
 
 @dataclass
@@ -58,6 +65,19 @@ class AgentCallRecord:
 
 
 @dataclass
+class RewardCandidate:
+    """One reward program of a round: its checks, and its short evaluation when K > 1."""
+
+    index: int
+    code: str = ""
+    error: str = ""  # why it was rejected after the re-asks ("" = valid)
+    warnings: list[str] = field(default_factory=list)
+    component_ranges: dict[str, list[float]] = field(default_factory=dict)
+    evaluation: dict = field(default_factory=dict)  # {"success", "collision", "timeout", "episodes", "score"}
+    rank: int | None = None  # 1 = best; None when not ranked
+
+
+@dataclass
 class ProposalDraft:
     cell: str
     curriculum_analysis: str
@@ -66,6 +86,19 @@ class ProposalDraft:
     reward_code: str
     calls: list[AgentCallRecord]
     error: str = ""
+    candidates: list[RewardCandidate] = field(default_factory=list)
+
+
+class PlanningPaused(Exception):
+    """The round cannot go on for a reason outside the agents' answers (provider down, sandbox broken).
+
+    `reason` is meant for a person; `calls` are the calls made so far (kept, nothing lost).
+    """
+
+    def __init__(self, reason: str, calls: list[AgentCallRecord]):
+        super().__init__(reason)
+        self.reason = reason
+        self.calls = calls
 
 
 class Responder(Protocol):
@@ -77,9 +110,15 @@ class Responder(Protocol):
     def respond(self, role: str, prompt: str, ctx: PlanningContext, inputs: dict) -> AgentReply: ...
 
 
+# Ranks valid reward programs by a short evaluation: codes in, one evaluation dict per code out.
+Ranker = Callable[[Sequence[str], str], list[dict]]
+
+
 def prompt_context(ctx: PlanningContext) -> dict:
-    """The template variables every role shares (switching scenario changes only its description)."""
+    """Memory and scenario as template variables; switching scenario changes only its description."""
     spec = get_scenario(ctx.scenario)
+    memory = ctx.memory
+    previous = memory.last_analysis
     return {
         "scenario_description": spec.description,
         "densities": list(DENSITIES),
@@ -91,81 +130,143 @@ def prompt_context(ctx: PlanningContext) -> dict:
         "variables_listing": accessible_variables_listing(),
         "stage_index": ctx.stage_index,
         "total_stages": ctx.total_stages,
-        "stages": [asdict(s) for s in ctx.memory.stages],
-        "reviewer_notes": [asdict(n) for n in ctx.memory.feedback],
+        "stages": [asdict(s) for s in memory.stages],
+        "reviewer_notes": [asdict(n) for n in memory.feedback],
+        "reward_versions": [asdict(v) for v in memory.reward_versions[-PREVIOUS_REWARD_VERSIONS:]],
+        "reward_version_count": len(memory.reward_versions),
+        "previous_curriculum_analysis": previous.curriculum if previous else "",
+        "previous_reward_analysis": previous.reward if previous else "",
         "active_reward_code": ctx.active_reward_code.strip(),
     }
 
 
-def _call(responder: Responder, role: str, template: str, ctx: PlanningContext, inputs: dict, calls) -> str:
-    prompt = render(template, **prompt_context(ctx), **inputs)
+def _call(responder: Responder, role: str, shared: dict, inputs: dict, ctx: PlanningContext, calls) -> str:
+    """Render the role's template, ask the responder, keep the call; a provider failure pauses the round."""
+    template = f"{role}.j2"
+    prompt = render(template, **select(template, shared), **inputs)
     start = time.perf_counter()
-    reply = responder.respond(role, prompt, ctx, inputs)
+    try:
+        reply = responder.respond(role, prompt, ctx, inputs)
+    except ProviderError as exc:
+        calls.append(AgentCallRecord(role=role, prompt=prompt, reply=None, error=f"{exc.kind}: {exc.message}"))
+        raise PlanningPaused(
+            f"the {role.replace('_', ' ')} agent could not be reached: {exc.message}. "
+            "Nothing is lost; fix the cause and resume the run.",
+            calls,
+        ) from exc
     reply.latency_ms = reply.latency_ms or (time.perf_counter() - start) * 1000
     calls.append(AgentCallRecord(role=role, prompt=prompt, reply=reply))
     return reply.text
 
 
-def plan_proposal(ctx: PlanningContext, responder: Responder) -> ProposalDraft:
-    """Run one planning round and return a draft for the reviewer (never raises on bad replies)."""
-    from learningflow.agents.sandbox import RewardCodeError, compile_reward, extract_reward_code
+def check_reward_reply(text: str, scenario: str, dry_run: bool) -> RewardCandidate:
+    """D_R: exactly one fenced python block, the static checks, then the dry run (when available).
 
-    calls: list[AgentCallRecord] = []
-    base = prompt_context(ctx)
-    feedback = {
-        "curriculum_feedback": render("curriculum_reflection.j2", **base).strip(),
-        "reward_feedback": render("reward_reflection.j2", **base).strip(),
-    }
-    cur_analysis = ""
-    if ctx.with_analysis:
-        cur_analysis = _call(responder, "curriculum_analysis", "curriculum_analysis.j2", ctx, feedback, calls)
-    cell, rationale, error = "", "", ""
+    Raises RewardCodeError for anything the agent can fix; SandboxEnvironmentError is left to
+    the caller (never blamed on the code).
+    """
+    from learningflow.agents import sandbox
+
+    code = sandbox.extract_reward_code(text)
+    check = getattr(sandbox, "check_reward", None)
+    if not dry_run or check is None:
+        sandbox.compile_reward(code)
+        return RewardCandidate(index=0, code=code)
+    report = check(code, scenario)
+    if not report.ok:
+        raise sandbox.RewardCodeError("; ".join(report.errors))
+    ranges = {k: [float(x) for x in v] for k, v in report.component_ranges.items()}
+    return RewardCandidate(index=0, code=code, warnings=list(report.warnings), component_ranges=ranges)
+
+
+def _curriculum(responder, shared, feedback, analysis, ctx, calls) -> tuple[str, str, str]:
+    error = ""
     for _ in range(ctx.max_reasks + 1):
-        text = _call(
-            responder,
-            "curriculum_generation",
-            "curriculum_generation.j2",
-            ctx,
-            {**feedback, "curriculum_analysis": cur_analysis},
-            calls,
-        )
+        inputs = {**feedback, "curriculum_analysis": analysis, "previous_error": error}
+        text = _call(responder, "curriculum_generation", shared, inputs, ctx, calls)
         try:
             decoded, rationale = decode_curriculum(text)
-            cell, error = decoded.key, ""
-            calls[-1].parsed = {"cell": cell, "rationale": rationale}
-            break
         except DecodeError as exc:
             error = f"curriculum: {exc}"
             calls[-1].error = error
+            continue
+        calls[-1].parsed = {"cell": decoded.key, "rationale": rationale}
+        return decoded.key, rationale, ""
+    return "", "", error
+
+
+def _reward_candidate(index, responder, shared, inputs, ctx, calls) -> RewardCandidate:
+    from learningflow.agents.sandbox import RewardCodeError, SandboxEnvironmentError
+
+    error = ""
+    for _ in range(ctx.max_reasks + 1):
+        text = _call(responder, "reward_generation", shared, {**inputs, "previous_error": error}, ctx, calls)
+        try:
+            candidate = check_reward_reply(text, ctx.scenario, ctx.dry_run)
+        except RewardCodeError as exc:
+            error = f"reward: {exc}"
+            calls[-1].error = error
+            continue
+        except SandboxEnvironmentError as exc:
+            calls[-1].error = f"sandbox environment: {exc}"
+            raise PlanningPaused(
+                f"the reward sandbox itself failed (not the reward code's fault): {exc}. "
+                "Nothing is lost; fix the cause and resume the run.",
+                calls,
+            ) from exc
+        candidate.index = index
+        calls[-1].parsed = {"code": candidate.code, "candidate": index, "warnings": candidate.warnings}
+        return candidate
+    return RewardCandidate(index=index, error=error)
+
+
+def rank_candidates(candidates: list[RewardCandidate], cell: str, ranker: Ranker | None) -> None:
+    """Rank the valid candidates by their short evaluation's score (higher is better), in place."""
+    valid = [c for c in candidates if not c.error]
+    if len(valid) < 2 or ranker is None:
+        return
+    for candidate, evaluation in zip(valid, ranker([c.code for c in valid], cell), strict=True):
+        candidate.evaluation = evaluation
+    for rank, candidate in enumerate(sorted(valid, key=lambda c: (-c.evaluation["score"], c.index)), start=1):
+        candidate.rank = rank
+
+
+def plan_proposal(ctx: PlanningContext, responder: Responder, ranker: Ranker | None = None) -> ProposalDraft:
+    """Run one planning round and return a draft for the reviewer.
+
+    Bad replies never raise (they end as a failed draft with the error); a provider failure or
+    a broken sandbox raises PlanningPaused with the calls made so far.
+    """
+    calls: list[AgentCallRecord] = []
+    shared = prompt_context(ctx)
+    feedback = {
+        "curriculum_feedback": render("curriculum_reflection.j2", **select("curriculum_reflection.j2", shared)).strip(),
+        "reward_feedback": render("reward_reflection.j2", **select("reward_reflection.j2", shared)).strip(),
+    }
+    cur_analysis = ""
+    if ctx.with_analysis:
+        inputs = {"curriculum_feedback": feedback["curriculum_feedback"]}
+        cur_analysis = _call(responder, "curriculum_analysis", shared, inputs, ctx, calls)
+    cur_inputs = {"curriculum_feedback": feedback["curriculum_feedback"]}
+    cell, rationale, error = _curriculum(responder, shared, cur_inputs, cur_analysis, ctx, calls)
 
     rew_analysis = ""
     if ctx.with_analysis:
-        rew_analysis = _call(responder, "reward_analysis", "reward_analysis.j2", ctx, {**feedback, "cell": cell}, calls)
-    code, reward_error = "", ""
-    for _ in range(ctx.max_reasks + 1):
-        text = _call(
-            responder,
-            "reward_generation",
-            "reward_generation.j2",
-            ctx,
-            {**feedback, "reward_analysis": rew_analysis, "previous_error": reward_error},
-            calls,
-        )
-        try:
-            code = extract_reward_code(text)
-            compile_reward(code)
-            calls[-1].parsed = {"code": code}
-            reward_error = ""
-            break
-        except RewardCodeError as exc:
-            reward_error = f"reward: {exc}"
-            calls[-1].error = reward_error
+        inputs = {"reward_feedback": feedback["reward_feedback"], "cell": cell}
+        rew_analysis = _call(responder, "reward_analysis", shared, inputs, ctx, calls)
+    rew_inputs = {"reward_feedback": feedback["reward_feedback"], "reward_analysis": rew_analysis, "cell": cell}
+    candidates = [_reward_candidate(i, responder, shared, rew_inputs, ctx, calls) for i in range(ctx.reward_candidates)]
+    if cell:
+        rank_candidates(candidates, cell, ranker)
+    valid = sorted((c for c in candidates if not c.error), key=lambda c: (c.rank or 0, c.index))
+    reward_error = "" if valid else candidates[-1].error
     return ProposalDraft(
         cell=cell,
         curriculum_analysis=cur_analysis,
         curriculum_rationale=rationale,
         reward_analysis=rew_analysis,
-        reward_code=code,
+        reward_code=valid[0].code if valid else "",
         calls=calls,
         error="; ".join(e for e in (error, reward_error) if e),
+        candidates=candidates,
     )

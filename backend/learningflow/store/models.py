@@ -48,6 +48,8 @@ class Run(SQLModel, table=True):
     active_cell: str = Field(default="", max_length=50)
     error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     seed: int = 0
+    reward_candidates: int = 1  # K reward programs drawn per planning round
+    rank_episodes: int = 4  # episodes of the short evaluation ranking them when K > 1
     created_at: datetime = Field(default_factory=utcnow)
     updated_at: datetime = Field(default_factory=utcnow)
 
@@ -78,6 +80,8 @@ class Proposal(SQLModel, table=True):
     reward_code: str = Field(sa_column=Column(Text, nullable=False))
     base_reward_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    # every reward candidate of the round: code, checks, short evaluation and rank (for the reviewer)
+    candidates: list = Field(default_factory=list, sa_column=Column(JSON, nullable=False, default=list))
     created_at: datetime = Field(default_factory=utcnow)
 
 

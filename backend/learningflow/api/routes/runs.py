@@ -35,6 +35,12 @@ def read_run(run_id: int, session: SessionDep) -> dict:
     }
 
 
+@router.post("/{run_id}/resume")
+def resume_run(run_id: int, dispatcher: DispatcherDep) -> dict:
+    """Take a paused run (e.g. the LLM provider was unreachable) back to planning."""
+    return run_view(workflow.resume(run_id, dispatcher))
+
+
 @router.get("/{run_id}/proposals")
 def list_proposals(run_id: int, session: SessionDep) -> list[dict]:
     workflow.get_run(session, run_id)

@@ -1,0 +1,238 @@
+"""The LLM agent team through a live stack: real worker and server, a real local OpenAI-compatible server.
+
+The test server runs in this process and answers the worker's HTTP calls from a script, in the
+order the planning round asks: curriculum analysis, curriculum generation (+ re-asks), reward
+analysis, reward generation (+ re-asks).
+"""
+
+from __future__ import annotations
+
+import pytest
+import sqlalchemy as sa
+
+from tests.support.openai_server import (
+    CODE_THAT_RAISES,
+    CURRICULUM_JSON,
+    NO_CODE_BLOCK,
+    PLAIN_TEXT,
+    REWARD_OK,
+    TWO_CODE_BLOCKS,
+    WRONG_SIGNATURE,
+    OpenAITestServer,
+    completion,
+    delayed,
+    error,
+    fenced_python,
+    malformed_json,
+)
+from tests.support.stack import running_stack
+
+KEY_ENV = "LF_TEST_LLM_KEY"
+SECRET = "sk-test-5d1e9b-agent-team-never-store-me"
+TIMEOUT_S = 1.0
+
+REWARD_CAUTIOUS = fenced_python(
+    """def reward(state):
+    progress = 0.05 * state.progress
+    headway = -0.1 if state.time_headway < 1.5 else 0.0
+    collision = -20.0 if state.collided else 0.0
+    success = 15.0 if state.success else 0.0
+    components = {"progress": progress, "headway": headway, "collision": collision, "success": success}
+    return sum(components.values()), components"""
+)
+
+
+@pytest.fixture(scope="module")
+def llm_server():
+    with OpenAITestServer() as server:
+        yield server
+
+
+@pytest.fixture(scope="module")
+def llm_stack(tmp_path_factory, llm_server):
+    env = {
+        "LEARNINGFLOW_LLM_BASE_URL": llm_server.base_url,
+        "LEARNINGFLOW_LLM_MODEL": "test-model",
+        "LEARNINGFLOW_LLM_API_KEY_ENV": KEY_ENV,
+        KEY_ENV: SECRET,
+        "LEARNINGFLOW_LLM_TIMEOUT_S": str(TIMEOUT_S),
+        "LEARNINGFLOW_LLM_MAX_RETRIES": "1",
+        "LEARNINGFLOW_LLM_BACKOFF_INITIAL_S": "0.01",
+        "LEARNINGFLOW_LLM_BACKOFF_MAX_S": "0.05",
+    }
+    with running_stack(tmp_path_factory.mktemp("llm-team"), env) as stack:
+        yield stack
+
+
+@pytest.fixture
+def server(llm_server):
+    llm_server.reset()
+    yield llm_server
+    assert llm_server.remaining == 0, "the planning round asked fewer times than scripted"
+
+
+def _start(stack, **overrides) -> int:
+    body = {"scenario": "merging", "total_episodes": 4, "stage_episodes": 2, "agent_team": "openai", **overrides}
+    return stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
+
+
+def _settled(stack, run_id: int, *states: str) -> dict:
+    return stack.wait_state(run_id, *(states or ("awaiting_review", "paused")), timeout=120)
+
+
+def _user_prompt(server, i: int) -> str:
+    return server.requests[i].body["messages"][-1]["content"]
+
+
+def _calls(stack, **where) -> list[dict]:
+    """Stored AgentCall rows (the API leaves the prompts out, the reviewer page reads them from here)."""
+    engine = sa.create_engine(f"sqlite:///{stack.env['LEARNINGFLOW_DATA_DIR']}/learningflow.db")
+    clause = " AND ".join(f"{k} = :{k}" for k in where)
+    try:
+        with engine.connect() as conn:
+            rows = conn.execute(sa.text(f"SELECT * FROM agentcall WHERE {clause} ORDER BY id"), where)
+            return [dict(r._mapping) for r in rows]
+    finally:
+        engine.dispose()
+
+
+def _script(reward_replies: list[str], curriculum: list[str] = (CURRICULUM_JSON,)) -> list:
+    return [
+        completion(PLAIN_TEXT),
+        *(completion(t) for t in curriculum),
+        completion(PLAIN_TEXT),
+        *(completion(t) for t in reward_replies),
+    ]
+
+
+def test_happy_path_llm_proposal_passes_decoding(llm_stack, server):
+    server.enqueue(*_script([REWARD_OK]))
+    run_id = _start(llm_stack)
+    run = _settled(llm_stack, run_id)
+    proposal = run["latest_proposal"]
+    assert run["state"] == "awaiting_review" and proposal["status"] == "pending", run
+    assert proposal["curriculum_cell"] == "medium/normal"
+    assert "def reward(state):" in proposal["reward_code"] and "```" not in proposal["reward_code"]
+    assert proposal["team_label"] == "LLM team (openai: test-model)"
+    assert proposal["curriculum_analysis"] == PLAIN_TEXT == proposal["reward_analysis"]
+    calls = _calls(llm_stack, proposal_id=proposal["id"])
+    assert [c["role"] for c in calls] == [
+        "curriculum_analysis",
+        "curriculum_generation",
+        "reward_analysis",
+        "reward_generation",
+    ]
+    assert all(c["prompt_tokens"] == 42 and c["completion_tokens"] == 17 and c["model"] == "test-model" for c in calls)
+    # system = the role statement, user = the rendered rest of the prompt
+    first = server.requests[0].body["messages"]
+    assert [m["role"] for m in first] == ["system", "user"]
+    assert first[0]["content"].startswith("You are the curriculum analysis agent")
+    assert calls[0]["prompt"].startswith(first[0]["content"]) and first[1]["content"] in calls[0]["prompt"]
+    assert server.requests[0].headers["authorization"] == f"Bearer {SECRET}"  # the key is used ...
+    assert proposal["candidates"][0]["code"] == proposal["reward_code"]
+    assert proposal["candidates"][0]["warnings"], "magnitude warnings of the dry run reach the reviewer"
+
+
+def test_malformed_curriculum_json_is_reasked_with_the_error(llm_stack, server):
+    server.enqueue(*_script([REWARD_OK], curriculum=['{"cell": "medium/normal", "rationale": ', CURRICULUM_JSON]))
+    run = _settled(llm_stack, _start(llm_stack))
+    assert run["latest_proposal"]["status"] == "pending"
+    reask = _user_prompt(server, 2)
+    assert "Your previous answer was rejected" in reask and "curriculum reply is not a JSON object" in reask
+    assert "Your previous answer was rejected" not in _user_prompt(server, 1)
+
+
+def test_reward_failures_are_reasked_then_the_proposal_fails_with_the_error(llm_stack, server):
+    server.enqueue(*_script([NO_CODE_BLOCK, TWO_CODE_BLOCKS, WRONG_SIGNATURE]))
+    run = _settled(llm_stack, _start(llm_stack))
+    proposal = run["latest_proposal"]
+    assert proposal["status"] == "failed" and proposal["reward_code"] == ""
+    assert "the function must be named `reward`, found `compute_reward`" in proposal["error"]
+    assert run["error"] == proposal["error"]  # the reviewer sees why
+    assert "no ```python block found" in _user_prompt(server, 4)  # each re-ask carries the last error
+    assert "found 2 ```python blocks" in _user_prompt(server, 5)
+    errors = [c["error"] for c in _calls(llm_stack, proposal_id=proposal["id"]) if c["role"] == "reward_generation"]
+    assert len(errors) == 3 and all(errors)
+
+
+def test_code_that_raises_is_reasked_with_the_traceback_and_fixed(llm_stack, server):
+    server.enqueue(*_script([CODE_THAT_RAISES, REWARD_OK]))
+    run = _settled(llm_stack, _start(llm_stack))
+    assert run["latest_proposal"]["status"] == "pending"
+    assert "ZeroDivisionError" in _user_prompt(server, 4) and "line 2" in _user_prompt(server, 4)
+
+
+def test_rate_limit_then_success(llm_stack, server):
+    server.enqueue(error(429, retry_after=0), *_script([REWARD_OK]))
+    run = _settled(llm_stack, _start(llm_stack))
+    assert run["state"] == "awaiting_review" and run["latest_proposal"]["status"] == "pending"
+    assert len(server.requests) == 5  # one retry, then the four calls
+
+
+def test_timeouts_pause_the_run_and_resume_continues(llm_stack, server):
+    slow = delayed(completion(PLAIN_TEXT), TIMEOUT_S * 3)
+    server.enqueue(slow, slow)  # first attempt and its one retry
+    run_id = _start(llm_stack)
+    run = _settled(llm_stack, run_id, "paused")
+    assert run["latest_proposal"] is None
+    assert "curriculum analysis agent could not be reached" in run["error"] and "resume" in run["error"]
+    failed = _calls(llm_stack, run_id=run_id)
+    assert [(c["role"], c["proposal_id"]) for c in failed] == [("curriculum_analysis", None)]
+    assert failed[0]["error"].startswith("timeout") and "You are the curriculum analysis agent" in failed[0]["prompt"]
+    assert llm_stack.http.post("/api/runs/999999/resume").status_code == 404
+
+    server.reset()
+    server.enqueue(*_script([REWARD_OK]))
+    assert llm_stack.http.post(f"/api/runs/{run_id}/resume").raise_for_status().json()["state"] == "planning"
+    run = _settled(llm_stack, run_id)
+    assert run["latest_proposal"]["status"] == "pending" and run["error"] == ""
+    assert len(_calls(llm_stack, run_id=run_id)) == 5  # the failed call is kept next to the new round
+    conflict = llm_stack.http.post(f"/api/runs/{run_id}/resume")
+    assert conflict.status_code == 409 and "not paused" in conflict.json()["detail"]
+
+
+def test_malformed_http_body_pauses_the_run(llm_stack, server):
+    server.enqueue(malformed_json())
+    run = _settled(llm_stack, _start(llm_stack), "paused")
+    assert "could not be reached" in run["error"]
+
+
+def test_reviewer_rejection_reaches_the_next_prompts(llm_stack, server):
+    server.enqueue(*_script([REWARD_OK]), *_script([REWARD_OK]))
+    run_id = _start(llm_stack)
+    first = _settled(llm_stack, run_id)["latest_proposal"]
+    comment = "Keep the merge gap above two seconds; the last reward ignored headway entirely."
+    llm_stack.http.post(f"/api/proposals/{first['id']}/reject", json={"comment": comment}).raise_for_status()
+    second = llm_stack.wait_for(
+        lambda: (p := llm_stack.run(run_id)["latest_proposal"]) and p["id"] != first["id"] and p,
+        what="the re-planned proposal",
+    )
+    reviewer = llm_stack.run(run_id)["decisions"][0]["actor"]
+    prompts = [c["prompt"] for c in _calls(llm_stack, proposal_id=second["id"])]
+    assert len(prompts) == 4
+    assert all(comment in p and f"- {reviewer} (reject, stage 0): {comment}" in p for p in prompts)
+    assert all(comment in m["content"] for r in server.requests[4:] for m in r.body["messages"][-1:])
+
+
+def test_k_reward_candidates_are_checked_and_ranked(llm_stack, server):
+    server.enqueue(*_script([REWARD_OK, REWARD_CAUTIOUS]))
+    run = _settled(llm_stack, _start(llm_stack, reward_candidates=2, rank_episodes=1))
+    proposal = run["latest_proposal"]
+    candidates = proposal["candidates"]
+    assert proposal["status"] == "pending" and len(candidates) == 2
+    assert sorted(c["rank"] for c in candidates) == [1, 2]
+    assert all(c["evaluation"]["episodes"] == 1 and "score" in c["evaluation"] for c in candidates)
+    best = next(c for c in candidates if c["rank"] == 1)
+    assert proposal["reward_code"] == best["code"]
+    worse = next(c for c in candidates if c["rank"] == 2)
+    assert (best["evaluation"]["score"], -best["index"]) >= (worse["evaluation"]["score"], -worse["index"])
+
+
+def test_the_api_key_never_reaches_the_database_or_logs(llm_stack, server):
+    data_dir = llm_stack.env["LEARNINGFLOW_DATA_DIR"]
+    from pathlib import Path
+
+    files = [p for p in Path(data_dir).rglob("*") if p.is_file() and p.suffix != ".zip"]
+    assert any(p.name == "learningflow.db" for p in files)
+    leaked = [str(p) for p in files if SECRET.encode() in p.read_bytes()]
+    assert leaked == []
