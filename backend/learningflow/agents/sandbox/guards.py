@@ -45,8 +45,13 @@ class Namespace:
 
 
 MATH = Namespace("math", {n: getattr(math, n) for n in MATH_NAMES})
+NP_RAW = Namespace("np", {n: getattr(np, n) for n in NP_NAMES})  # only ever called on scalars
 
 _SEQUENCES = (str, list, tuple, bytes)
+# Iterables whose length is fixed while a loop runs over them (a dict raises if resized).
+_FIXED_SIZE = frozenset(
+    {tuple, str, bytes, range, dict, set, frozenset, type({}.keys()), type({}.values()), type({}.items())}
+)
 _ALLOWED_ATTRS: dict[type, frozenset[str]] = {
     RewardState: STATE_FIELDS,
     dict: DICT_METHODS,
@@ -91,12 +96,20 @@ def make_globals(budget: Budget) -> dict[str, Any]:
             return obj
         raise RewardRuntimeError(f"a {type(obj).__name__} cannot be modified; use a local dict")
 
-    def _getiter_(obj: Iterable[Any]) -> Iterator[Any]:
+    def _counted(obj: Iterable[Any]) -> Iterator[Any]:
         for item in obj:
             budget.left -= 1
             if budget.left < 0:
                 budget.charge(0)
             yield item
+
+    def _getiter_(obj: Iterable[Any]) -> Iterator[Any]:
+        if type(obj) in _FIXED_SIZE:  # cannot grow while iterated: charge its length up front
+            budget.left -= len(obj)  # type: ignore[arg-type]
+            if budget.left < 0:
+                budget.charge(0)
+            return iter(obj)
+        return _counted(obj)  # lists can grow under the loop, generators are lazy: count each
 
     def _sized(result: Any) -> Any:
         if isinstance(result, _SEQUENCES):
@@ -213,6 +226,7 @@ def make_globals(budget: Budget) -> dict[str, Any]:
         "__name__": "reward_sandbox",
         "math": MATH,
         "np": Namespace("np", {n: _np(getattr(np, n)) for n in NP_NAMES}),
+        "_npraw_": NP_RAW,
         "_rawsum_": sum,
         "_getattr_": _getattr_,
         "_getitem_": operator.getitem,

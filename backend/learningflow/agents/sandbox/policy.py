@@ -7,9 +7,10 @@ import dataclasses
 from learningflow.sim.reward_state import RewardState
 
 STATE_FIELDS: frozenset[str] = frozenset(f.name for f in dataclasses.fields(RewardState))
-NUMERIC_STATE_FIELDS: frozenset[str] = frozenset(
-    f.name for f in dataclasses.fields(RewardState) if str(f.type) in {"float", "int", "bool"}
-)
+# declared type of each field ("float", "int", "bool", "str"); the simulator fills them so
+STATE_FIELD_TYPES: dict[str, str] = {
+    f.name: f.type if isinstance(f.type, str) else f.type.__name__ for f in dataclasses.fields(RewardState)
+}
 
 MATH_NAMES: tuple[str, ...] = (
     "pi", "e", "tau", "inf",

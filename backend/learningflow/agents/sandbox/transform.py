@@ -1,4 +1,10 @@
-"""AST rewrites around RestrictedPython: tidy before it, insert size guards and fast paths after it."""
+"""AST rewrites around RestrictedPython: tidy and mark before it, guards and fast paths after it.
+
+RestrictedPython turns attribute, item, iteration and unpacking into hook calls. Where the
+hook would provably change nothing (a state field, `math.sqrt`, a local dict, a float product)
+the call is undone, so a typical reward runs at nearly plain-Python speed; everything else
+keeps its hook, and `*`, `+`, `**`, `%` that might build sequences or huge ints get a guard.
+"""
 
 from __future__ import annotations
 
@@ -8,19 +14,15 @@ import copy
 from RestrictedPython.transformer import RestrictingNodeTransformer
 
 from learningflow.agents.sandbox.errors import RewardCodeError
-from learningflow.agents.sandbox.policy import (
-    DICT_METHODS,
-    MATH_NAMES,
-    NP_NAMES,
-    NUMERIC_STATE_FIELDS,
-    STATE_FIELDS,
-)
+from learningflow.agents.sandbox.infer import bound_names, mark
+from learningflow.agents.sandbox.policy import DICT_METHODS, MATH_NAMES, NP_NAMES, STATE_FIELDS
 
 _MODULE_ATTRS = {"math": frozenset(MATH_NAMES), "np": frozenset(NP_NAMES)}
+_GUARDS = {ast.Mult: "_mul_", ast.Add: "_add_", ast.Pow: "_pow_", ast.Mod: "_mod_"}
 
 
 class _Tidy(ast.NodeTransformer):
-    """Drop annotations (they would be evaluated) and spell `d[k] += v` as `d[k] = d[k] + v`."""
+    """Drop annotations (they would be evaluated) and spell `x += v` as `x = x + v`."""
 
     def visit_FunctionDef(self, node: ast.FunctionDef) -> ast.AST:
         node.returns = None
@@ -36,90 +38,73 @@ class _Tidy(ast.NodeTransformer):
 
     def visit_AugAssign(self, node: ast.AugAssign) -> ast.AST:
         self.generic_visit(node)
-        if not isinstance(node.target, ast.Subscript):
-            return node
         load = copy.deepcopy(node.target)
         load.ctx = ast.Load()
-        value = ast.BinOp(left=load, op=node.op, right=node.value)
-        new = ast.Assign(targets=[node.target], value=ast.copy_location(value, node))
-        return ast.copy_location(new, node)
-
-
-def _is_float_const(node: ast.AST) -> bool:
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
-        node = node.operand
-    return isinstance(node, ast.Constant) and type(node.value) is float
-
-
-def _is_number(node: ast.AST, param: str) -> bool:
-    """A numeric literal or a numeric state field: `x + <this>` can never grow a sequence."""
-    if isinstance(node, ast.UnaryOp) and isinstance(node.op, ast.USub | ast.UAdd):
-        node = node.operand
-    if isinstance(node, ast.Constant):
-        return type(node.value) in (int, float)
-    return (
-        isinstance(node, ast.Attribute)
-        and isinstance(node.value, ast.Name)
-        and node.value.id == param
-        and node.attr in NUMERIC_STATE_FIELDS
-    )
+        value = ast.copy_location(ast.BinOp(left=load, op=node.op, right=node.value), node)
+        return ast.copy_location(ast.Assign(targets=[node.target], value=value), node)
 
 
 def dict_locals(function: ast.FunctionDef) -> frozenset[str]:
     """Local names bound only ever to a dict display/comprehension or `dict(...)`: always dicts."""
-    dicts: set[str] = set()
-    other: set[str] = set()
-    for node in ast.walk(function):
-        if isinstance(node, ast.Assign) and len(node.targets) == 1 and isinstance(node.targets[0], ast.Name):
-            value = node.value
-            is_dict = isinstance(value, ast.Dict | ast.DictComp) or (
-                isinstance(value, ast.Call) and isinstance(value.func, ast.Name) and value.func.id == "dict"
-            )
-            (dicts if is_dict else other).add(node.targets[0].id)
-    for node in ast.walk(function):  # every other binding: for targets, unpacking, aug-assign...
-        if isinstance(node, ast.AugAssign | ast.AnnAssign | ast.For | ast.comprehension):
-            other.update(_stored_names(node.target))
-        elif isinstance(node, ast.Assign) and not (len(node.targets) == 1 and isinstance(node.targets[0], ast.Name)):
-            for target in node.targets:
-                other.update(_stored_names(target))
-    return frozenset(dicts - other)
+    simple, other = bound_names(function)
 
+    def is_dict(value: ast.expr) -> bool:
+        return isinstance(value, ast.Dict | ast.DictComp) or (
+            isinstance(value, ast.Call) and isinstance(value.func, ast.Name) and value.func.id == "dict"
+        )
 
-def _stored_names(target: ast.AST) -> set[str]:
-    return {n.id for n in ast.walk(target) if isinstance(n, ast.Name) and isinstance(n.ctx, ast.Store)}
+    return frozenset(n for n, values in simple.items() if n not in other and all(map(is_dict, values)))
 
 
 class _Guard(ast.NodeTransformer):
-    """Route `*`, `+`, `**`, `%` through size guards unless provably numeric; unguard known attributes."""
+    """After RestrictedPython: guard unmarked arithmetic, undo hooks that provably change nothing."""
 
     def __init__(self, param: str, dicts: frozenset[str]) -> None:
         self.param = param
         self.dicts = dicts
 
-    def _call(self, name: str, node: ast.BinOp) -> ast.AST:
-        call = ast.Call(func=ast.Name(name, ast.Load()), args=[node.left, node.right], keywords=[])
+    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
+        self.generic_visit(node)
+        guard = _GUARDS.get(type(node.op))
+        if guard is None or getattr(node, "lf_native", False):
+            return node
+        call = ast.Call(func=ast.Name(guard, ast.Load()), args=[node.left, node.right], keywords=[])
         return ast.copy_location(call, node)
 
     def visit_Call(self, node: ast.Call) -> ast.AST:
         self.generic_visit(node)
         func = node.func
+        if getattr(node, "lf_raw_np", False) and isinstance(func, ast.Attribute):
+            func.value = ast.Name("_npraw_", ast.Load())  # scalars in, scalar out: nothing to count
+            return node
         if not isinstance(func, ast.Name):
             return node
-        if func.id == "sum" and len(node.args) == 1 and not node.keywords:
+        name, args = func.id, node.args
+        if name == "sum" and len(args) == 1 and not node.keywords:
             func.id = "_rawsum_"  # one-argument sum starts at 0: it cannot concatenate sequences
-            return node
-        if func.id == "_getitem_" and _has_slice(node.args[1]):
-            func.id = "_getslice_"  # a slice copies: count its elements against the budget
-            return node
-        if func.id == "_write_" and _is_name_in(node.args[0], self.dicts):
-            return node.args[0]  # writing items of a local dict is always allowed
-        if not (func.id == "_getattr_" and len(node.args) == 2):
-            return node
-        obj, attr = node.args
+        elif name == "_getitem_":
+            if _has_slice(args[1]):
+                func.id = "_getslice_"  # a slice copies: count its elements against the budget
+            else:  # plain indexing returns an existing object; the hook would only add a call
+                return ast.copy_location(ast.Subscript(value=args[0], slice=args[1], ctx=ast.Load()), node)
+        elif name == "_write_" and _is_name_in(args[0], self.dicts):
+            return args[0]  # writing items of a local dict is always allowed
+        elif name == "_iter_unpack_sequence_":
+            # `for a, b in x`: unpacking a fixed number of targets needs no guard; counting does.
+            return ast.copy_location(
+                ast.Call(func=ast.Name("_getiter_", ast.Load()), args=[args[0]], keywords=[]), node
+            )
+        elif name == "_unpack_sequence_":
+            return args[0]  # `a, b = x`: Python unpacks at most len(targets) + 1 items
+        elif name == "_getattr_" and len(args) == 2:
+            return self._attribute(node, args[0], args[1])
+        return node
+
+    def _attribute(self, node: ast.Call, obj: ast.expr, attr: ast.expr) -> ast.AST:
         if not (isinstance(obj, ast.Name) and isinstance(attr, ast.Constant)):
             return node
-        # The parameter and the module names are never rebound (the validator refuses it), so
-        # their attribute sets are known statically: plain attribute access is safe and fast.
+        # The parameter, the module names and local dicts are never rebound to anything else
+        # (the validator refuses it), so their attributes are known: plain access is safe.
         if obj.id in self.dicts:
             known: frozenset[str] | None = DICT_METHODS
         elif obj.id == self.param:
@@ -127,21 +112,7 @@ class _Guard(ast.NodeTransformer):
         else:
             known = _MODULE_ATTRS.get(obj.id)
         if known is not None and attr.value in known:
-            new = ast.Attribute(value=obj, attr=attr.value, ctx=ast.Load())
-            return ast.copy_location(new, node)
-        return node
-
-    def visit_BinOp(self, node: ast.BinOp) -> ast.AST:
-        self.generic_visit(node)
-        left, right, op = node.left, node.right, node.op
-        if isinstance(op, ast.Mult) and not (_is_float_const(left) or _is_float_const(right)):
-            return self._call("_mul_", node)
-        if isinstance(op, ast.Add) and not (_is_number(left, self.param) or _is_number(right, self.param)):
-            return self._call("_add_", node)
-        if isinstance(op, ast.Pow) and not (_is_float_const(left) or _is_float_const(right)):
-            return self._call("_pow_", node)
-        if isinstance(op, ast.Mod) and not _is_number(left, self.param):
-            return self._call("_mod_", node)
+            return ast.copy_location(ast.Attribute(value=obj, attr=attr.value, ctx=ast.Load()), node)
         return node
 
 
@@ -159,6 +130,7 @@ def restrict(tree: ast.Module, function: ast.FunctionDef, param: str) -> ast.Mod
     """Apply RestrictedPython's policy between the two rewrites; its complaints become RewardCodeError."""
     tree = _Tidy().visit(tree)
     dicts = dict_locals(function)
+    mark(function, param)
     errors: list[str] = []
     RestrictingNodeTransformer(errors, [], {}).visit(tree)
     if errors:
