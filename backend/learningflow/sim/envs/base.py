@@ -17,7 +17,7 @@ from highway_env.envs.common.abstract import AbstractEnv
 
 from learningflow.sim.curriculum import VEHICLE_COUNTS, CurriculumCell
 from learningflow.sim.envs.action import LANE_CHANGES, PaperAction
-from learningflow.sim.envs.config import ScenarioConfig, validate_config
+from learningflow.sim.envs.config import ScenarioConfig, mpc_config_for, validate_config
 from learningflow.sim.envs.ego import EgoVehicle
 from learningflow.sim.envs.observation import PaperObservation
 from learningflow.sim.envs.path import LanePath
@@ -64,7 +64,8 @@ class LearningFlowEnv(AbstractEnv):
         self.cfg: ScenarioConfig = validate_config(ScenarioConfig, config, self.CONFIG_DEFAULTS)
         self.cell = as_cell(cell)
         self.reward_fn = reward_fn or load_default_reward(self.SCENARIO)
-        self.controller = MPCController(self.cfg.mpc) if self.cfg.low_level == "mpc" else None
+        self.controller = (MPCController(mpc_config_for(self.cfg))
+                           if self.cfg.low_level == "mpc" else None)
         self._episode_steps = 0
         super().__init__(config={"simulation_frequency": self.cfg.simulation_frequency,
                                  "policy_frequency": self.cfg.policy_frequency},
@@ -102,7 +103,7 @@ class LearningFlowEnv(AbstractEnv):
         ego = self.vehicle
         assert isinstance(ego, EgoVehicle)
         ego.configure(paths=self.paths, path_id=self.start_path, controller=self.controller,
-                      comfort_acc=self.cfg.comfort_acc)
+                      comfort_acc=self.cfg.comfort_acc, hold=self.cfg.mpc_substeps)
         self._episode_steps = 0
         self._episode_fallbacks = 0
         self._prev_x = float(ego.position[0])

@@ -25,8 +25,13 @@ class ScenarioConfig(BaseModel):
     perception_distance: float = Field(150.0, gt=0)  # m, farther vehicles are not observed
     waypoint_spacing: float = Field(10.0, gt=0)  # m, between the reference waypoints
     low_level: LowLevel = "mpc"  # "highway" = highway-env's own P controllers (benchmark)
-    mpc: MPCConfig = MPCConfig()
+    mpc: MPCConfig = MPCConfig(horizon=8)  # its dt is replaced, see mpc_substeps
+    # Sub-steps per MPC interval: the MPC's dt is mpc_substeps / simulation_frequency and its
+    # first control is held over that interval (the zero-order hold its model assumes), so
+    # the plan is applied sub-step by sub-step, never one control for a whole policy period.
+    mpc_substeps: int = Field(2, ge=1, le=10)
     comfort_acc: float = Field(3.0, gt=0)  # m/s^2, slope of the reference speed profile
+    fast_road: bool = True  # pruned neighbour/lane/collision queries, same results as stock
 
 
 def validate_config(cls: type[BaseModel], overrides: dict | None, base: dict | None = None):
@@ -40,3 +45,8 @@ def validate_config(cls: type[BaseModel], overrides: dict | None, base: dict | N
         return cls.model_validate(data)
     except ValidationError as exc:  # pydantic lists the allowed literals already
         raise ValueError(f"invalid {cls.__name__}: {exc}") from exc
+
+
+def mpc_config_for(cfg: ScenarioConfig) -> MPCConfig:
+    """The scenario's MPC settings with dt tied to the simulation step."""
+    return cfg.mpc.model_copy(update={"dt": cfg.mpc_substeps / cfg.simulation_frequency})

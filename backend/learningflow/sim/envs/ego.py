@@ -31,9 +31,15 @@ class EgoVehicle(ControlledVehicle):
     """highway-env vehicle driven by a `Decision` through the MPC (or highway-env's controller)."""
 
     def configure(self, *, paths: dict[int, LanePath], path_id: int,
-                  controller: MPCController | None, comfort_acc: float) -> None:
-        """Attach the scenario's reference paths and the low-level controller (None = highway)."""
+                  controller: MPCController | None, comfort_acc: float, hold: int = 1) -> None:
+        """Attach the reference paths and the low-level controller (None = highway-env's).
+
+        `hold`: sub-steps per MPC interval; the MPC re-solves every `hold` sub-steps (and on
+        every new decision) and its first control is held in between.
+        """
         self.paths = paths
+        self.hold = hold
+        self._since_solve = hold  # solve at the first sub-step
         self.controller = controller
         self.comfort_acc = comfort_acc
         s, _ = paths[path_id].local_coordinates(self.position)
@@ -45,6 +51,7 @@ class EgoVehicle(ControlledVehicle):
     def decide(self, decision: Decision) -> None:
         """Store a new decision; it is tracked until the next one."""
         self.decision = decision
+        self._since_solve = self.hold  # re-solve right away for the new reference
         self.target_speed = decision.v_ref
         path = self.paths[decision.path_id]
         self.target_lane_index = path.lane_index_at(decision.waypoint_s)
@@ -52,6 +59,9 @@ class EgoVehicle(ControlledVehicle):
     def act(self, action=None) -> None:
         """Compute this sub-step's (acceleration, steering) from the stored decision."""
         if self.crashed:  # the plant overrides the controls of a crashed vehicle anyway
+            return
+        if self.controller is not None and self._since_solve < self.hold:
+            self._since_solve += 1  # zero-order hold of the MPC's first control
             return
         d = self.decision
         path = self.paths[d.path_id]
@@ -70,4 +80,5 @@ class EgoVehicle(ControlledVehicle):
                              dt=cfg.dt, comfort_acc=self.comfort_acc)
         state = np.array([self.position[0], self.position[1], self.heading, self.speed])
         cmd = self.controller.step(state, ref)
+        self._since_solve = 1
         self.action = {"acceleration": cmd.acceleration, "steering": cmd.steering}

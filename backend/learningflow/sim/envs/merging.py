@@ -10,6 +10,7 @@ from highway_env.envs.merge_env import MergeEnv
 
 from learningflow.sim.envs.base import LearningFlowEnv
 from learningflow.sim.envs.ego import EgoVehicle
+from learningflow.sim.envs.fastroad import FastRoad
 from learningflow.sim.envs.path import LanePath
 from learningflow.sim.envs.traffic import sample_positions, spawn, style_for
 
@@ -34,6 +35,13 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
 
     def _make_road(self) -> None:
         MergeEnv._make_road(self)
+        if self.cfg.fast_road:  # same network and obstacle, pruned queries
+            stock = self.road
+            self.road = FastRoad(network=stock.network, road_objects=stock.objects,
+                                 np_random=stock.np_random, record_history=stock.record_history,
+                                 neighbour_vehicles_connected_lanes=False)
+            for obj in self.road.objects:
+                obj.road = self.road
         net = self.road.network
         for lanes in net.graph.values():  # v_limit everywhere (IDM clips its target to it)
             for lane_list in lanes.values():

@@ -9,7 +9,7 @@ from __future__ import annotations
 import bisect
 
 import numpy as np
-from highway_env.road.lane import AbstractLane
+from highway_env.road.lane import AbstractLane, SineLane, StraightLane
 
 
 class LanePath:
@@ -33,6 +33,26 @@ class LanePath:
     def heading_at(self, s: float) -> float:
         k = self._segment(s)
         return self.lanes[k].heading_at(s - self.starts[k])
+
+    def positions_headings(self, s: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Vectorized `position` and `heading_at` for arrays of (s, r): (N, 2) and (N,)."""
+        seg = np.clip(np.searchsorted(self.starts, s, side="right") - 1, 0, len(self.lanes) - 1)
+        xy, psi = np.empty((len(s), 2)), np.empty(len(s))
+        for k in np.unique(seg):
+            m = seg == k
+            lane, ls, lr = self.lanes[k], s[m] - self.starts[k], r[m]
+            if type(lane) is SineLane:  # lateral wave added to a straight lane (highway-env)
+                phase = lane.pulsation * ls + lane.phase
+                lr = lr + lane.amplitude * np.sin(phase)
+                psi[m] = lane.heading + np.arctan(lane.amplitude * lane.pulsation * np.cos(phase))
+            elif type(lane) is StraightLane:
+                psi[m] = lane.heading
+            else:  # any other lane type: its own scalar methods
+                xy[m] = [lane.position(a, b) for a, b in zip(ls, lr, strict=True)]
+                psi[m] = [lane.heading_at(a) for a in ls]
+                continue
+            xy[m] = lane.start + ls[:, None] * lane.direction + lr[:, None] * lane.direction_lateral
+        return xy, psi
 
     def lane_index_at(self, s: float) -> tuple:
         return self.lane_indices[self._segment(s)]

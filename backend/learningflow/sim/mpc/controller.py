@@ -45,7 +45,6 @@ class MPCCommand:
     acceleration: float  # m/s^2
     steering: float  # rad
     plan: np.ndarray  # (N, 2) controls
-    predicted: np.ndarray  # (N, 4) predicted states
     cost: float
     ok: bool
 
@@ -90,8 +89,11 @@ class MPCController:
             self._w0 = plan.ravel().copy()
             cost = float("nan")
         self.u_prev = np.asarray(u, dtype=float)
-        predicted = rollout_np(np.asarray(state, float), plan, self.config.dt)
-        return MPCCommand(float(u[0]), float(u[1]), plan, predicted, cost, res.success)
+        return MPCCommand(float(u[0]), float(u[1]), plan, cost, res.success)
+
+    def predict(self, state: np.ndarray, plan: np.ndarray) -> np.ndarray:
+        """(N, 4) states the model predicts under a plan (for plots and tests, off the hot path)."""
+        return rollout_np(np.asarray(state, float), plan, self.config.dt)
 
     def safe_command(self, state: np.ndarray, reference: np.ndarray) -> np.ndarray:
         """Brake towards standstill and steer back to the reference heading, within bounds."""

@@ -43,19 +43,22 @@ def lane_reference(
     `waypoint_s` is the lane coordinate of the chosen waypoint, fixed for the whole policy
     period, so the lateral offset converges at it instead of chasing a receding target.
     """
-    ref = np.empty((horizon, 4))
-    v, s = max(float(speed), 0.0), float(s0)
+    # Speed moves towards v_ref by at most comfort_acc * dt per step (no jump in position).
+    v0, step = max(float(speed), 0.0), comfort_acc * dt
+    k = np.arange(1, horizon + 1)
+    v = (np.minimum(v0 + step * k, v_ref) if v_ref >= v0 else np.maximum(v0 - step * k, v_ref))
+    s = float(s0) + np.cumsum(v) * dt
     # m, lateral blend length: up to the waypoint, never shorter than min_blend (no kink).
     dist = max(float(waypoint_s) - float(s0), min_blend)
-    for k in range(horizon):
-        # Speed moves towards v_ref by at most comfort_acc * dt per step (no jump in position).
-        v += float(np.clip(v_ref - v, -comfort_acc * dt, comfort_acc * dt))
-        s += v * dt
-        t = min((s - s0) / dist, 1.0)
-        # Cosine blend r(t) = r0 (1 + cos(pi t)) / 2: r(0) = r0, r(1) = 0 with zero slope at both.
-        r = r0 * 0.5 * (1.0 + np.cos(np.pi * t))
-        slope = -r0 * 0.5 * np.pi * np.sin(np.pi * t) / dist if t < 1.0 else 0.0  # dr/ds
-        x, y = lane.position(s, r)
-        psi = lane.heading_at(s) + np.arctan(slope)
-        ref[k] = (x, y, heading + wrap_angle(psi - heading), v)  # heading unwrapped near ego's
-    return ref
+    t = np.minimum((s - s0) / dist, 1.0)
+    # Cosine blend r(t) = r0 (1 + cos(pi t)) / 2: r(0) = r0, r(1) = 0 with zero slope at both.
+    r = r0 * 0.5 * (1.0 + np.cos(np.pi * t))
+    slope = -r0 * 0.5 * np.pi * np.sin(np.pi * t) / dist  # dr/ds, zero once t = 1
+    if hasattr(lane, "positions_headings"):
+        xy, psi = lane.positions_headings(s, r)
+    else:
+        xy = np.array([lane.position(a, b) for a, b in zip(s, r, strict=True)])
+        psi = np.array([lane.heading_at(a) for a in s])
+    psi = psi + np.arctan(slope)
+    psi = heading + (psi - heading + np.pi) % (2 * np.pi) - np.pi  # unwrapped near ego's heading
+    return np.column_stack([xy, psi, v])
