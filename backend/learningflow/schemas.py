@@ -18,7 +18,7 @@ class RunCreate(BaseModel):
     scenario: str = "merging"
     total_episodes: int = Field(default=200, ge=1, le=1_000_000)
     stage_episodes: int = Field(default=20, ge=1, le=100_000)
-    approval_mode: Literal["manual", "auto"] = "manual"
+    approval_mode: Literal["manual", "auto_curriculum", "auto"] = "manual"
     agent_team: Literal["offline", "openai", "replay"] = "offline"
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
     reward_candidates: int = Field(default=1, ge=1, le=16)  # K reward programs per round
@@ -58,3 +58,19 @@ class Reject(BaseModel):
         if not value.strip():
             raise ValueError("a rejection needs a comment telling the agents what to change")
         return value
+
+
+class RunUpdate(BaseModel):
+    """Change a living run: its approval policy."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    approval_mode: Literal["manual", "auto_curriculum", "auto"]
+
+
+class RunAction(BaseModel):
+    """Pause, resume or stop a run (acted on at the next stage boundary while it trains)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    action: Literal["pause", "resume", "stop"]

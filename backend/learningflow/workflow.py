@@ -29,12 +29,14 @@ from learningflow.sim.scenarios import default_reward_code
 from learningflow.store.db import session_scope
 from learningflow.store.models import (
     AgentCall,
+    ApprovalMode,
     Checkpoint,
     Decision,
     Episode,
     Proposal,
     ProposalStatus,
     Run,
+    RunControl,
     RunState,
     Stage,
     utcnow,
@@ -65,8 +67,20 @@ def code_hash(code: str) -> str:
     return hashlib.sha256(code.encode()).hexdigest()
 
 
-def unified_diff(old: str, new: str) -> str:
-    return "".join(difflib.unified_diff(old.splitlines(True), new.splitlines(True), "active", "proposed"))
+def unified_diff(old: str, new: str, old_name: str = "active", new_name: str = "proposed") -> str:
+    return "".join(difflib.unified_diff(old.splitlines(True), new.splitlines(True), old_name, new_name))
+
+
+TERMINAL_STATES = {RunState.done, RunState.failed, RunState.stopped}
+
+
+def needs_person(run: Run, proposal: Proposal) -> bool:
+    """Whether the run's approval policy leaves this proposal to a person."""
+    if run.approval_mode == ApprovalMode.auto:
+        return False
+    if run.approval_mode == ApprovalMode.auto_curriculum:  # only a changed reward needs review
+        return code_hash(proposal.reward_code) != code_hash(run.active_reward_code)
+    return True
 
 
 def _set_state(session: Session, run: Run, state: RunState, error: str = "") -> None:
@@ -74,7 +88,8 @@ def _set_state(session: Session, run: Run, state: RunState, error: str = "") -> 
     run.error = error
     run.updated_at = utcnow()
     session.add(run)
-    events.record(session, run.id, "state", {"state": state, "error": error, **progress(run)})
+    live = {"state": state, "error": error, "control": run.control, "approval_mode": run.approval_mode}
+    events.record(session, run.id, "state", {**live, **progress(run)})
 
 
 def progress(run: Run) -> dict:
@@ -223,11 +238,104 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
         session.flush()
         _store_calls(session, run_id, proposal.id, draft.calls, team.label)
         events.record(session, run_id, "proposal", {"proposal_id": proposal.id, "status": proposal.status})
-        _set_state(session, run, RunState.awaiting_review, error=draft.error)
+        automatic = proposal.status == ProposalStatus.pending and not needs_person(run, proposal)
+        if run.control == RunControl.stop:
+            _stop(session, run)
+            automatic = False
+        elif run.control == RunControl.pause:
+            run.control = RunControl.none
+            _set_state(session, run, RunState.paused, error=draft.error)
+            automatic = False
+        else:
+            _set_state(session, run, RunState.awaiting_review, error=draft.error)
     events.announce(run_id)
-    if run.approval_mode == "auto" and proposal.status == ProposalStatus.pending:
+    if automatic:
         approve(proposal.id, actor="auto", dispatcher=dispatcher)
     return proposal
+
+
+def _stop(session: Session, run: Run) -> None:
+    """End the run now; its undecided proposals can no longer be acted on."""
+    session.exec(
+        update(Proposal)
+        .where(col(Proposal.run_id) == run.id, col(Proposal.status) == ProposalStatus.pending)
+        .values(status=ProposalStatus.stale)
+    )
+    run.control = RunControl.none
+    _set_state(session, run, RunState.stopped)
+
+
+def _pending_for_now(session: Session, run: Run) -> Proposal | None:
+    return session.exec(
+        select(Proposal).where(
+            Proposal.run_id == run.id,
+            Proposal.status == ProposalStatus.pending,
+            Proposal.stage_index == run.stages_done,
+        )
+    ).first()
+
+
+def set_approval_mode(run_id: int, mode: ApprovalMode, actor: str, dispatcher: Dispatcher) -> Run:
+    """Change the approval policy of a living run; a pending proposal the new policy automates is approved."""
+    with session_scope() as session:
+        run = get_run(session, run_id)
+        if run.state in TERMINAL_STATES:
+            raise Conflict(f"run {run_id} is {run.state}; the approval policy of an ended run cannot change")
+        previous, run.approval_mode = run.approval_mode, mode
+        audit = {"action": "policy", "actor": actor, "approval_mode": mode, "previous": previous}
+        events.record(session, run.id, "control", audit)
+        pending = _pending_for_now(session, run) if run.state == RunState.awaiting_review else None
+        automate = pending.id if pending is not None and not needs_person(run, pending) else None
+        _set_state(session, run, RunState(run.state), run.error)
+    events.announce(run_id)
+    if automate:
+        approve(automate, actor="auto", dispatcher=dispatcher)
+    return run
+
+
+def control_run(run_id: int, action: str, actor: str, dispatcher: Dispatcher) -> Run:
+    """Pause, resume or stop: at once while the run waits for a person, else at the next stage boundary."""
+    replan = automate = None
+    with session_scope() as session:
+        run = get_run(session, run_id)
+        if run.state in TERMINAL_STATES:
+            raise Conflict(f"run {run_id} is {run.state}; it cannot be paused, resumed or stopped")
+        waiting = run.state in (RunState.awaiting_review, RunState.paused)
+        if action == "pause":
+            if run.state == RunState.paused or run.control == RunControl.pause:
+                raise Conflict(f"run {run_id} is already paused (or pausing at the next stage boundary)")
+            if waiting:
+                _set_state(session, run, RunState.paused, run.error)
+            else:
+                run.control = RunControl.pause
+        elif action == "stop":
+            if waiting:
+                _stop(session, run)
+            else:
+                run.control = RunControl.stop
+        elif action == "resume":
+            if run.state != RunState.paused and run.control != RunControl.pause:
+                raise Conflict(f"run {run_id} is {run.state}, not paused; nothing to resume")
+            run.control = RunControl.none
+            if run.state == RunState.paused:
+                pending = _pending_for_now(session, run)
+                if pending is None:
+                    _set_state(session, run, RunState.planning)
+                    replan = True
+                else:
+                    _set_state(session, run, RunState.awaiting_review, run.error)
+                    automate = pending.id if not needs_person(run, pending) else None
+        else:
+            raise WorkflowError(f"unknown action {action!r}; use pause, resume or stop")
+        session.add(run)
+        events.record(session, run.id, "control", {"action": action, "actor": actor, "requested": run.control})
+        _set_state(session, run, RunState(run.state), run.error)
+    events.announce(run_id)
+    if replan:
+        dispatcher.plan(run_id)
+    if automate:
+        approve(automate, actor="auto", dispatcher=dispatcher)
+    return run
 
 
 def _ranker(session: Session, run: Run) -> ShortEvaluation:
@@ -296,9 +404,13 @@ def _claim_pending(session: Session, proposal_id: int, new_status: ProposalStatu
     if proposal is None:
         raise NotFound(f"proposal {proposal_id} does not exist")
     run = get_run(session, proposal.run_id)
-    if proposal.status == ProposalStatus.pending and proposal.stage_index != run.stages_done:
+    if proposal.status == ProposalStatus.pending and (
+        proposal.stage_index != run.stages_done or run.state in TERMINAL_STATES
+    ):
         proposal.status = ProposalStatus.stale
         session.add(proposal)
+    if proposal.status == ProposalStatus.pending and run.state == RunState.paused:
+        raise Conflict(f"run {run.id} is paused; resume it before deciding proposal {proposal_id}")
     if proposal.status != ProposalStatus.pending:
         raise Conflict(
             f"proposal {proposal_id} is {proposal.status}, not pending; only a pending proposal can be decided"
@@ -337,7 +449,9 @@ def approve(
                 actor=actor,
                 comment=comment,
                 code_hash=code_hash(final),
+                proposed_code=proposal.reward_code,
                 final_code=final,
+                diff=unified_diff(proposal.reward_code, final, "proposed", "final"),
             )
         )
         stage = Stage(run_id=run.id, index=run.stages_done, proposal_id=proposal.id)
@@ -362,6 +476,7 @@ def reject(proposal_id: int, actor: str, comment: str, dispatcher: Dispatcher) -
             actor=actor,
             comment=comment,
             code_hash=code_hash(proposal.reward_code),
+            proposed_code=proposal.reward_code,
         )
         session.add(decision)
         events.record(session, run.id, "decision", {"proposal_id": proposal.id, "action": "reject", "actor": actor})
@@ -375,7 +490,8 @@ def _episode_sink(run_id: int, stage_index: int):
     def write(batch: list[EpisodeRecord]) -> None:
         with session_scope() as session:
             session.add_all(Episode(run_id=run_id, stage_index=stage_index, **asdict(r)) for r in batch)
-            events.record(session, run_id, "episodes", {"episodes": [asdict(r) for r in batch]})
+            payload = {"episodes": [asdict(r) for r in batch], "stage_index": stage_index, "eps": eps_at(stage_index)}
+            events.record(session, run_id, "episodes", payload)
         events.announce(run_id)
 
     return write
@@ -438,8 +554,17 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
         run.episodes_done += result.episodes
         run.timesteps_done = result.timesteps
         run.stages_done += 1
-        finished = run.episodes_done >= run.total_episodes
-        _set_state(session, run, RunState.done if finished else RunState.planning)
+        replan = False
+        if run.episodes_done >= run.total_episodes:
+            _set_state(session, run, RunState.done)
+        elif run.control == RunControl.stop:  # the stage boundary is the safe point for a requested stop / pause
+            _stop(session, run)
+        elif run.control == RunControl.pause:
+            run.control = RunControl.none
+            _set_state(session, run, RunState.paused)
+        else:
+            _set_state(session, run, RunState.planning)
+            replan = True
     events.announce(run_id)
-    if not finished:
+    if replan:
         dispatcher.plan(run_id)

@@ -19,8 +19,23 @@ class RunState(StrEnum):
     training = "training"
     evaluating = "evaluating"
     paused = "paused"
+    stopped = "stopped"
     failed = "failed"
     done = "done"
+
+
+class ApprovalMode(StrEnum):
+    manual = "manual"  # a person decides curriculum and reward
+    auto_curriculum = "auto_curriculum"  # automatic when only the curriculum changes; a person reviews reward edits
+    auto = "auto"  # fully automatic (the paper's mode)
+
+
+class RunControl(StrEnum):
+    """A pause or stop requested by a person, acted on at the next safe point (a stage boundary)."""
+
+    none = ""
+    pause = "pause"
+    stop = "stop"
 
 
 class ProposalStatus(StrEnum):
@@ -39,8 +54,9 @@ class Run(SQLModel, table=True):
     agent_team: str = Field(default="offline", max_length=50)
     total_episodes: int
     stage_episodes: int
-    approval_mode: str = Field(default="manual", max_length=20)
+    approval_mode: str = Field(default=ApprovalMode.manual, max_length=20)
     state: str = Field(default=RunState.planning, max_length=20, index=True)
+    control: str = Field(default=RunControl.none, max_length=10)
     episodes_done: int = 0
     timesteps_done: int = 0
     stages_done: int = 0
@@ -93,7 +109,9 @@ class Decision(SQLModel, table=True):
     actor: str = Field(max_length=100)
     comment: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     code_hash: str = Field(default="", max_length=64)
+    proposed_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     final_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    diff: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))  # proposed -> final
     created_at: datetime = Field(default_factory=utcnow)
 
 
