@@ -1,116 +1,182 @@
-// Run page: live charts from Server-Sent Events (deltas only), review actions, proposal refresh.
+// Run page: server-binned series drawn at once, then live deltas over Server-Sent Events. A dropped
+// connection (network offline, server restart) reconnects from the last event id, so nothing is missed.
 (function () {
   "use strict";
-  const root = document.getElementById("run");
+  const $ = (id) => document.getElementById(id);
+  const root = $("run");
   const runId = root.dataset.runId;
-  const WINDOW = 20; // episodes in the rolling S/C/TO window
-  const episodes = [];
-  const seen = new Set();
+  let lastEventId = Number(root.dataset.after || 0);
+  let run = JSON.parse($("run-data").textContent);
+  const series = JSON.parse($("series-data").textContent);
+  const stage = { index: null, done: 0, secondsPerEpisode: null };
+  const TERMINAL = ["done", "failed", "stopped"];
+  const IDS = {
+    outcomes: "chart-outcomes", ret: "chart-return", components: "chart-components",
+    curriculum: "chart-curriculum", eps: "chart-eps",
+  };
 
-  function rolling(outcome) {
-    const out = [];
-    let count = 0;
-    for (let i = 0; i < episodes.length; i++) {
-      if (episodes[i].outcome === outcome) count++;
-      if (i >= WINDOW && episodes[i - WINDOW].outcome === outcome) count--;
-      out.push((100 * count) / Math.min(i + 1, WINDOW));
-    }
-    return out;
+  let drawPending = false;
+  function scheduleDraw() {
+    if (drawPending) return;
+    drawPending = true;
+    setTimeout(() => {
+      drawPending = false;
+      if (window.LFCharts.draw(series, IDS)) $("episodes-empty").hidden = true;
+      $("episode-count").textContent = String(series.episodes);
+      $("last-episode").textContent = series.last_index >= 0 ? String(series.last_index) : "—";
+      $("series-note").textContent = series.width > 1
+        ? `${series.episodes} episodes shown as ${series.bin.length} bins of ${series.width} (aggregated on the server).` : "";
+    }, 150);
   }
 
-  const layout = (title, ytitle) => ({
-    title: { text: title }, uirevision: "keep", margin: { t: 40, r: 10, l: 50, b: 40 },
-    xaxis: { title: { text: "episode" } }, yaxis: { title: { text: ytitle } }, legend: { orientation: "h" },
-  });
+  function fmtDuration(s) {
+    if (!Number.isFinite(s) || s < 0) return "—";
+    if (s < 90) return `${Math.round(s)} s`;
+    if (s < 5400) return `${Math.round(s / 60)} min`;
+    return `${(s / 3600).toFixed(1)} h`;
+  }
 
-  function draw() {
-    if (!window.Plotly || episodes.length === 0) return;
-    document.getElementById("episodes-empty").hidden = true;
-    const x = episodes.map((e) => e.index);
-    Plotly.react("chart-outcomes", [
-      { x, y: rolling("success"), name: "success %", line: { color: "#2e7d32" } },
-      { x, y: rolling("collision"), name: "collision %", line: { color: "#c62828" } },
-      { x, y: rolling("timeout"), name: "timeout %", line: { color: "#ef6c00" } },
-    ], layout(`Outcomes (rolling ${WINDOW})`, "%"), { responsive: true });
-    Plotly.react("chart-return", [
-      { x, y: episodes.map((e) => e.ret), name: "return", mode: "lines+markers", marker: { size: 4 } },
-    ], layout("Episode return", "return"), { responsive: true });
-    const names = [...new Set(episodes.flatMap((e) => Object.keys(e.components)))].sort();
-    Plotly.react("chart-components", names.map((n) => ({
-      x, y: episodes.map((e) => e.components[n] ?? 0), name: n, mode: "lines",
-    })), layout("Reward components (sum per episode)", "value"), { responsive: true });
-    document.getElementById("episode-count").textContent = String(episodes.length);
+  function drawProgress() {
+    const liveDone = Math.max(run.episodes_done, series.episodes);
+    const inStage = run.state === "training" ? Math.max(0, liveDone - run.episodes_done) : 0;
+    const stageLen = Math.min(run.stage_episodes, run.total_episodes - run.episodes_done) || run.stage_episodes;
+    $("stage-label").textContent = String(Math.min(run.stages_done + 1, run.total_stages));
+    $("stage-progress").max = stageLen;
+    $("stage-progress").value = inStage;
+    $("stage-text").textContent = run.state === "training" ? `${inStage} / ${stageLen} episodes` : run.state.replace("_", " ");
+    $("budget-progress").max = run.total_episodes;
+    $("budget-progress").value = liveDone;
+    $("budget-text").textContent =
+      `${liveDone} / ${run.total_episodes} episodes · stage ${run.stages_done} / ${run.total_stages} done`;
+    const spe = stage.secondsPerEpisode;
+    $("eta").textContent = spe && !TERMINAL.includes(run.state)
+      ? `ETA: stage ${fmtDuration((stageLen - inStage) * spe)}, budget ${fmtDuration((run.total_episodes - liveDone) * spe)} of training (reviews not counted)`
+      : "";
+  }
+
+  function drawControls() {
+    const ended = TERMINAL.includes(run.state);
+    $("pause").disabled = ended || run.state === "paused" || run.control === "pause";
+    $("resume").disabled = ended || !(run.state === "paused" || run.control === "pause");
+    $("stop").disabled = ended || run.control === "stop";
+    $("approval-mode").disabled = ended;
+    $("approval-mode").value = run.approval_mode;
+    const pending = $("run-control");
+    pending.hidden = !run.control;
+    pending.textContent = run.control ? `${run.control} requested: acts at the next stage boundary` : "";
   }
 
   function setState(payload) {
-    const el = document.getElementById("run-state");
-    el.textContent = payload.state.replace("_", " ");
-    el.className = `state state-${payload.state}`;
-    const err = document.getElementById("run-error");
-    err.textContent = payload.error || "";
-    err.hidden = !payload.error;
-    const bar = document.getElementById("budget-progress");
-    bar.max = payload.total_episodes;
-    bar.value = payload.episodes_done;
-    document.getElementById("budget-text").textContent =
-      `${payload.episodes_done} / ${payload.total_episodes} episodes · stage ${payload.stages_done} / ${payload.total_stages}`;
+    Object.assign(run, payload);
+    const el = $("run-state");
+    el.textContent = run.state.replace("_", " ");
+    el.className = `state state-${run.state}`;
+    $("run-error").textContent = run.error || "";
+    $("run-error").hidden = !run.error;
+    drawControls();
+    drawProgress();
   }
 
   async function refreshProposal() {
-    const html = await (await fetch(`/runs/${runId}`)).text();
-    const doc = new DOMParser().parseFromString(html, "text/html");
-    const fresh = doc.getElementById("proposal-panel");
-    if (fresh) document.getElementById("proposal-panel").replaceWith(fresh);
-    initProposal();
+    const res = await fetch(`/runs/${runId}/proposal-panel`);
+    if (!res.ok) return;
+    const holder = document.createElement("div");
+    holder.innerHTML = await res.text();
+    const fresh = holder.querySelector("#proposal-panel");
+    const old = $("proposal-panel");
+    const focused = old.contains(document.activeElement) ? document.activeElement.id : null;
+    if (fresh.innerHTML === old.innerHTML) return;
+    old.replaceWith(fresh);
+    window.LFProposal.init({ onDecided: refreshProposal });
+    if (focused && $(focused)) $(focused).focus();
   }
 
-  async function act(path, body) {
-    const errEl = document.getElementById("action-error");
-    errEl.textContent = "";
-    const res = await fetch(path, {
-      method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
-    });
-    if (!res.ok) {
-      const data = await res.json().catch(() => ({}));
-      const detail = Array.isArray(data.detail) ? data.detail.map((d) => `${d.loc.slice(-1)[0]}: ${d.msg}`).join("; ") : data.detail;
-      errEl.textContent = detail || `request failed (${res.status})`;
+  async function refreshAudit() {
+    const res = await fetch(`/runs/${runId}`);
+    if (!res.ok) return;
+    const doc = new DOMParser().parseFromString(await res.text(), "text/html");
+    for (const id of ["audit", "proposals"]) {
+      const fresh = doc.getElementById(id);
+      const old = $(id);
+      if (fresh && old) old.replaceWith(fresh);
+      else if (fresh) location.reload();
+    }
+  }
+
+  async function control(path, method, body) {
+    $("control-error").textContent = "";
+    const res = await fetch(path, { method, headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+    const data = await res.json().catch(() => ({}));
+    if (!res.ok) { $("control-error").textContent = typeof data.detail === "string" ? data.detail : `failed (${res.status})`; return; }
+    setState(data);
+  }
+
+  let stopArmed = null;
+  $("pause").addEventListener("click", () => control(`/api/runs/${runId}/control`, "POST", { action: "pause" }));
+  $("resume").addEventListener("click", () => control(`/api/runs/${runId}/control`, "POST", { action: "resume" }));
+  $("stop").addEventListener("click", () => {
+    const btn = $("stop");
+    if (!stopArmed) { // two steps, no modal dialog: the first click arms, the second stops
+      btn.textContent = "Confirm stop";
+      stopArmed = setTimeout(() => { stopArmed = null; btn.textContent = "Stop"; }, 5000);
       return;
     }
-    await refreshProposal();
-  }
+    clearTimeout(stopArmed); stopArmed = null; btn.textContent = "Stop";
+    control(`/api/runs/${runId}/control`, "POST", { action: "stop" });
+  });
+  $("approval-mode").addEventListener("change", (ev) =>
+    control(`/api/runs/${runId}/approval-mode`, "PUT", { approval_mode: ev.target.value }));
 
-  function initProposal() {
-    const panel = document.getElementById("proposal");
-    const dataEl = document.getElementById("proposal-data");
-    if (dataEl && window.LFReview) {
-      const data = JSON.parse(dataEl.textContent);
-      window.LFReview.mergeView(document.getElementById("reward-diff"), {
-        original: data.base, modified: data.code, labels: { original: "active", modified: "proposed" },
-      });
+  document.addEventListener("toggle", async (ev) => {
+    const box = ev.target;
+    if (!box.classList || !box.classList.contains("call") || !box.open || box.dataset.loaded) return;
+    const res = await fetch(`/api/agent-calls/${box.dataset.callId}`);
+    const data = await res.json();
+    const body = box.querySelector(".call-text");
+    body.textContent = "";
+    for (const [label, text] of [["Prompt", data.prompt], ["Response", data.response]]) {
+      const h = document.createElement("h4"); h.textContent = label;
+      const pre = document.createElement("pre"); pre.textContent = text || "(empty)";
+      body.append(h, pre);
     }
-    const id = panel.dataset.proposalId;
-    const approve = document.getElementById("approve");
-    if (approve) approve.addEventListener("click", () => act(`/api/proposals/${id}/approve`, {}));
-    const reject = document.getElementById("reject");
-    if (reject) reject.addEventListener("click", () =>
-      act(`/api/proposals/${id}/reject`, { comment: document.getElementById("reject-comment").value }));
-  }
+    box.dataset.loaded = "1";
+  }, true);
+
+  // --- live events -------------------------------------------------------------------------
+  let source = null;
+  const live = (text, cls) => { $("live-status").textContent = text; $("live-status").className = `live ${cls || ""}`; };
+  const stamp = () => { $("last-update").textContent = new Date().toLocaleTimeString(); };
+  const track = (ev) => { if (ev.lastEventId) lastEventId = Math.max(lastEventId, Number(ev.lastEventId)); };
 
   function connect() {
-    const source = new EventSource(`/api/runs/${runId}/events`);
-    const stamp = () => { document.getElementById("last-update").textContent = new Date().toLocaleTimeString(); };
+    if (source) source.close();
+    source = new EventSource(`/api/runs/${runId}/events?after=${lastEventId}`);
+    source.onopen = () => live("live", "on");
+    source.onerror = () => live(navigator.onLine ? "reconnecting…" : "offline", "off");
     source.addEventListener("episodes", (ev) => {
-      for (const e of JSON.parse(ev.data).episodes) {
-        if (!seen.has(e.index)) { seen.add(e.index); episodes.push(e); }
+      track(ev);
+      const payload = JSON.parse(ev.data);
+      for (const e of payload.episodes) {
+        if (!window.LFCharts.addEpisode(series, e, payload.stage_index ?? 0, payload.eps ?? 0)) continue;
+        if (stage.index !== payload.stage_index) { stage.index = payload.stage_index; }
+        if (e.wall_time > 0 && e.index >= run.episodes_done) {
+          stage.secondsPerEpisode = e.wall_time / (e.index - run.episodes_done + 1);
+        }
       }
-      episodes.sort((a, b) => a.index - b.index);
-      draw(); stamp();
+      scheduleDraw(); drawProgress(); stamp();
     });
-    source.addEventListener("state", (ev) => { setState(JSON.parse(ev.data)); stamp(); });
-    source.addEventListener("proposal", () => { refreshProposal(); stamp(); });
-    source.addEventListener("end", () => source.close());
+    source.addEventListener("state", (ev) => { track(ev); setState(JSON.parse(ev.data)); stamp(); });
+    source.addEventListener("proposal", (ev) => { track(ev); refreshProposal(); stamp(); });
+    source.addEventListener("decision", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
+    source.addEventListener("control", (ev) => { track(ev); refreshAudit(); refreshProposal(); stamp(); });
+    source.addEventListener("end", () => { source.close(); source = null; live("run ended", ""); refreshProposal(); });
   }
 
-  initProposal();
+  window.addEventListener("offline", () => { if (source) { source.close(); source = null; } live("offline", "off"); });
+  window.addEventListener("online", () => { if (!TERMINAL.includes(run.state) || !source) connect(); });
+
+  window.LFProposal.init({ onDecided: refreshProposal });
+  setState({});
+  scheduleDraw();
   connect();
 })();

@@ -18,7 +18,7 @@ from learningflow.store.models import Run, RunEvent, RunState
 
 router = APIRouter(tags=["events"])
 
-TERMINAL = {RunState.done, RunState.failed}
+TERMINAL = {RunState.done, RunState.failed, RunState.stopped}
 
 
 def _fetch(run_id: int, after: int) -> tuple[list[RunEvent], str]:

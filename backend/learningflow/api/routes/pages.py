@@ -1,23 +1,41 @@
-"""Server-rendered pages: run list with the new-run form, and the run page with its review panel."""
+"""Server-rendered pages: run list and new-run form, run page, proposal review page, compare page."""
 
 from __future__ import annotations
 
-from fastapi import APIRouter, Request
+import json
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Request
 from fastapi.responses import HTMLResponse, RedirectResponse
 from pydantic import ValidationError
-from sqlmodel import select
+from sqlalchemy import func
+from sqlmodel import Session, select
 
 from learningflow import workflow
 from learningflow.api.deps import DispatcherDep, SessionDep
 from learningflow.api.templating import templates
-from learningflow.api.views import decision_view, decisions, latest_proposal, proposal_view, run_view
+from learningflow.api.views import (
+    agent_call_view,
+    audit_trail,
+    latest_proposal,
+    proposal_view,
+    proposals,
+    run_agent_calls,
+    run_view,
+)
+from learningflow.reports.series import run_series
 from learningflow.schemas import RunCreate
 from learningflow.sim.scenarios import SCENARIOS
-from learningflow.store.models import Run
+from learningflow.store.models import Proposal, Run, RunEvent
 
 router = APIRouter(include_in_schema=False)
 
 FORM_FIELDS = ("name", "scenario", "total_episodes", "stage_episodes", "approval_mode", "seed")
+APPROVAL_MODES = {
+    "manual": "manual: a person reviews curriculum and reward",
+    "auto_curriculum": "manual reward, automatic curriculum",
+    "auto": "fully automatic (the paper's mode)",
+}
 
 
 def _index(request: Request, session, form: dict | None = None, errors: dict | None = None, status: int = 200):
@@ -25,7 +43,13 @@ def _index(request: Request, session, form: dict | None = None, errors: dict | N
     return templates.TemplateResponse(
         request,
         "index.html",
-        {"runs": runs, "scenarios": list(SCENARIOS), "form": form or RunCreate().model_dump(), "errors": errors or {}},
+        {
+            "runs": runs,
+            "scenarios": list(SCENARIOS),
+            "modes": APPROVAL_MODES,
+            "form": form or RunCreate().model_dump(),
+            "errors": errors or {},
+        },
         status_code=status,
     )
 
@@ -52,16 +76,66 @@ async def create_run_form(request: Request, session: SessionDep, dispatcher: Dis
     return RedirectResponse(f"/runs/{run.id}", status_code=303)
 
 
+def last_event_id(session: Session, run_id: int) -> int:
+    return session.exec(select(func.max(RunEvent.id)).where(RunEvent.run_id == run_id)).one() or 0
+
+
 @router.get("/runs/{run_id}", response_class=HTMLResponse)
 def run_page(run_id: int, request: Request, session: SessionDep):
     run = workflow.get_run(session, run_id)
+    after = last_event_id(session, run_id)  # read first: the series may only be newer, never older
     proposal = latest_proposal(session, run_id)
     return templates.TemplateResponse(
         request,
         "run.html",
         {
             "run": run_view(run),
-            "proposal": proposal_view(proposal) if proposal else None,
-            "decisions": [decision_view(d) for d in decisions(session, run_id)],
+            "modes": APPROVAL_MODES,
+            "proposal": proposal_view(proposal, run) if proposal else None,
+            "proposals": [proposal_view(p, run) for p in reversed(proposals(session, run_id))],
+            "audit": audit_trail(session, run_id),
+            "calls": [agent_call_view(c) for c in run_agent_calls(session, run_id)],
+            "series_json": json.dumps(run_series(session, run_id)),
+            "after": after,
+        },
+    )
+
+
+@router.get("/runs/{run_id}/proposal-panel", response_class=HTMLResponse)
+def proposal_panel(run_id: int, request: Request, session: SessionDep):
+    """The review panel of the latest proposal alone, for the live page to swap in."""
+    run = workflow.get_run(session, run_id)
+    proposal = latest_proposal(session, run_id)
+    return templates.TemplateResponse(
+        request,
+        "_proposal.html",
+        {"run": run_view(run), "proposal": proposal_view(proposal, run) if proposal else None},
+    )
+
+
+@router.get("/proposals/{proposal_id}", response_class=HTMLResponse)
+def proposal_page(proposal_id: int, request: Request, session: SessionDep):
+    proposal = session.get(Proposal, proposal_id)
+    if proposal is None:
+        raise workflow.NotFound(f"proposal {proposal_id} does not exist")
+    run = workflow.get_run(session, proposal.run_id)
+    return templates.TemplateResponse(
+        request, "proposal.html", {"run": run_view(run), "proposal": proposal_view(proposal, run)}
+    )
+
+
+@router.get("/compare", response_class=HTMLResponse)
+def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int], Query()] = []):  # noqa: B006
+    chosen = [workflow.get_run(session, run_id) for run_id in runs[:8]]
+    all_runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
+    series = {r.id: run_series(session, r.id, max_points=600) for r in chosen}
+    return templates.TemplateResponse(
+        request,
+        "compare.html",
+        {
+            "runs": [run_view(r) for r in chosen],
+            "all_runs": all_runs,
+            "chosen_ids": [r.id for r in chosen],
+            "series_json": json.dumps({str(k): v for k, v in series.items()}),
         },
     )

@@ -6,6 +6,7 @@ from fastapi import APIRouter
 
 from learningflow import workflow
 from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
+from learningflow.api.routes.review import check_edit, rejected_edit
 from learningflow.api.views import agent_calls, proposal_view
 from learningflow.schemas import Approve, Reject
 from learningflow.store.models import Proposal
@@ -23,7 +24,13 @@ def read_proposal(proposal_id: int, session: SessionDep) -> dict:
 
 
 @router.post("/{proposal_id}/approve")
-def approve(proposal_id: int, body: Approve, actor: ActorDep, dispatcher: DispatcherDep) -> dict:
+def approve(proposal_id: int, body: Approve, actor: ActorDep, dispatcher: DispatcherDep, session: SessionDep):
+    """Approve; edited code is re-validated and dry-run first, and a failing edit (422) blocks the approval."""
+    proposal = session.get(Proposal, proposal_id)
+    if proposal is not None and body.reward_code and body.reward_code.strip():
+        check = check_edit(body.reward_code, workflow.get_run(session, proposal.run_id).scenario)
+        if not check["ok"]:
+            return rejected_edit(check)
     stage = workflow.approve(proposal_id, actor, dispatcher, reward_code=body.reward_code, comment=body.comment)
     return {"proposal_id": proposal_id, "status": "approved", "stage_index": stage.index}
 

@@ -1,0 +1,1 @@
+"""Run reports: chart series aggregated for the pages, and exports (HTML, Markdown, JSON, PDF)."""

@@ -1,0 +1,157 @@
+"""Run reports: one data dict (configuration, curves, proposals, decisions, reward versions, audit, evaluation)
+rendered as JSON, Markdown, a self-contained HTML file (plotly inline, works offline) or a PDF (headless Chromium)."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import tempfile
+from functools import lru_cache
+from pathlib import Path
+
+import plotly
+from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
+from markdown_it import MarkdownIt
+from markupsafe import Markup
+from sqlmodel import Session, select
+
+from learningflow import __version__, workflow
+from learningflow.reports.series import run_series
+from learningflow.reports.views import (
+    agent_call_view,
+    audit_trail,
+    proposal_view,
+    proposals,
+    run_agent_calls,
+    run_view,
+)
+from learningflow.settings import get_settings
+from learningflow.store.models import Decision, Stage
+
+REPORT_POINTS = 800  # bins per curve in a report
+PDF_TIMEOUT_S = 60.0
+_markdown = MarkdownIt("commonmark", {"html": False})
+
+
+class ExportError(workflow.WorkflowError):
+    status_code = 503
+
+
+def report_data(session: Session, run_id: int) -> dict:
+    """Everything a report shows, as plain JSON types."""
+    run = workflow.get_run(session, run_id)
+    decided = {d.proposal_id: d for d in session.exec(select(Decision).where(Decision.run_id == run_id)).all()}
+    props = []
+    for p in proposals(session, run_id):
+        view = proposal_view(p, run)
+        d = decided.get(p.id)
+        view["decision"] = (
+            {"action": d.action, "actor": d.actor, "comment": d.comment, "code_hash": d.code_hash, "diff": d.diff}
+            if d
+            else None
+        )
+        props.append(view)
+    stages = session.exec(select(Stage).where(Stage.run_id == run_id).order_by(Stage.index)).all()
+    versions = []
+    for st in stages:
+        d = decided.get(st.proposal_id)
+        if d is not None:
+            versions.append({"stage_index": st.index, "code_hash": d.code_hash, "code": d.final_code, "by": d.actor})
+    series = run_series(session, run_id, REPORT_POINTS)
+    calls = [agent_call_view(c) for c in run_agent_calls(session, run_id)]
+    return {
+        "generator": f"LearningFlow Studio {__version__}",
+        "run": run_view(run),
+        "series": series,
+        "training_outcomes": _recent_outcomes(series, 100),
+        "evaluation": None,  # the S/C/TO evaluation matrix, once evaluations are stored
+        "proposals": props,
+        "reward_versions": versions,
+        "audit": audit_trail(session, run_id),
+        "agent_calls": calls,
+        "agent_totals": {
+            "calls": len(calls),
+            "tokens": sum(c["tokens"] for c in calls),
+            "cost_usd": round(sum(c["cost_usd"] for c in calls), 6),
+        },
+    }
+
+
+def _recent_outcomes(series: dict, n: int) -> dict | None:
+    """S/C/TO % of (about) the last n training episodes, from the last bins."""
+    count, totals = 0, {"success": 0, "collision": 0, "timeout": 0}
+    for i in range(len(series["bin"]) - 1, -1, -1):
+        if count >= n:
+            break
+        count += series["count"][i]
+        for o in totals:
+            totals[o] += series[o][i]
+    if not count:
+        return None
+    return {"episodes": count, **{o: round(100 * v / count, 1) for o, v in totals.items()}}
+
+
+@lru_cache
+def _env() -> Environment:
+    env = Environment(
+        loader=FileSystemLoader(get_settings().frontend_dir / "templates"),
+        autoescape=select_autoescape(["html"]),
+        undefined=StrictUndefined,
+    )
+    env.filters["markdown"] = lambda text: Markup(_markdown.render(text or ""))
+    return env
+
+
+def _asset(path: Path) -> Markup:
+    # Inline <script> content: only a literal "</script" could end it early.
+    return Markup(path.read_text(encoding="utf-8").replace("</script", "<\\/script"))
+
+
+def to_html(data: dict) -> str:
+    """A single HTML file: plotly, the chart code, styles and data inline; opens offline."""
+    static = get_settings().frontend_dir / "static"
+    return _env().get_template("report.html").render(
+        data=data,
+        plotly_js=_asset(Path(plotly.__file__).parent / "package_data" / "plotly.min.js"),
+        charts_js=_asset(static / "js" / "charts.js"),
+        css=Markup((static / "css" / "app.css").read_text(encoding="utf-8")),
+    )
+
+
+def to_markdown(data: dict) -> str:
+    return _env().get_template("report.md.j2").render(data=data)
+
+
+def chromium() -> str:
+    for name in ("chromium", "chromium-browser", "google-chrome"):
+        if found := shutil.which(name):
+            return found
+    raise ExportError("PDF export needs Chromium on the server: install Debian's `chromium` package")
+
+
+def to_pdf(html: str) -> bytes:
+    """Print the HTML report with headless Chromium (charts rendered before printing)."""
+    with tempfile.TemporaryDirectory(prefix="lf-report-") as tmp:
+        src, out = Path(tmp) / "report.html", Path(tmp) / "report.pdf"
+        src.write_text(html, encoding="utf-8")
+        cmd = [
+            chromium(),
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+            "--disable-background-networking",
+            f"--user-data-dir={tmp}/profile",
+            "--run-all-compositor-stages-before-draw",
+            "--virtual-time-budget=15000",
+            "--no-pdf-header-footer",
+            f"--print-to-pdf={out}",
+            src.as_uri(),
+        ]
+        try:
+            subprocess.run(cmd, capture_output=True, timeout=PDF_TIMEOUT_S, check=False)
+        except subprocess.TimeoutExpired:
+            raise ExportError(f"Chromium did not print the report within {PDF_TIMEOUT_S:.0f} s") from None
+        if not out.exists() or out.stat().st_size == 0:
+            raise ExportError("Chromium did not produce a PDF; check that `chromium --headless` runs on the server")
+        return out.read_bytes()

@@ -1,0 +1,136 @@
+"""Plain-dict views of stored rows, shared by the JSON API, the pages and the reports."""
+
+from __future__ import annotations
+
+from sqlmodel import Session, select
+
+from learningflow.store.models import AgentCall, Decision, Proposal, ProposalStatus, Run, RunEvent, RunState
+from learningflow.workflow import TERMINAL_STATES, progress, unified_diff
+
+
+def run_view(run: Run) -> dict:
+    return {
+        "id": run.id,
+        "name": run.name,
+        "scenario": run.scenario,
+        "method": run.method,
+        "agent_team": run.agent_team,
+        "approval_mode": run.approval_mode,
+        "state": run.state,
+        "control": run.control,
+        "error": run.error,
+        "stage_episodes": run.stage_episodes,
+        "active_cell": run.active_cell,
+        "timesteps_done": run.timesteps_done,
+        "seed": run.seed,
+        "created_at": run.created_at.isoformat(),
+        **progress(run),
+    }
+
+
+def proposal_view(proposal: Proposal, run: Run | None = None) -> dict:
+    """A proposal with `stale` (the run moved on past the stage it was made for) and `actionable`."""
+    moved_on = run is not None and (proposal.stage_index != run.stages_done or run.state in TERMINAL_STATES)
+    pending = proposal.status == ProposalStatus.pending
+    stale = proposal.status == ProposalStatus.stale or (pending and moved_on)
+    return {
+        "id": proposal.id,
+        "run_id": proposal.run_id,
+        "stage_index": proposal.stage_index,
+        "status": "stale" if stale else proposal.status,
+        "stale": stale,
+        "actionable": pending and not stale and (run is None or run.state == RunState.awaiting_review),
+        "team_label": proposal.team_label,
+        "curriculum_cell": proposal.curriculum_cell,
+        "curriculum_analysis": proposal.curriculum_analysis,
+        "curriculum_rationale": proposal.curriculum_rationale,
+        "reward_analysis": proposal.reward_analysis,
+        "reward_code": proposal.reward_code,
+        "base_reward_code": proposal.base_reward_code,
+        "diff": unified_diff(proposal.base_reward_code, proposal.reward_code),
+        "candidates": list(getattr(proposal, "candidates", None) or []),
+        "error": proposal.error,
+        "created_at": proposal.created_at.isoformat(),
+    }
+
+
+def decision_view(d: Decision) -> dict:
+    return {
+        "id": d.id,
+        "proposal_id": d.proposal_id,
+        "action": d.action,
+        "actor": d.actor,
+        "comment": d.comment,
+        "code_hash": d.code_hash,
+        "proposed_code": d.proposed_code,
+        "final_code": d.final_code,
+        "diff": d.diff,
+        "created_at": d.created_at.isoformat(),
+    }
+
+
+def agent_call_view(c: AgentCall, with_text: bool = False) -> dict:
+    view = c.model_dump(exclude={"prompt", "response"})
+    view["created_at"] = c.created_at.isoformat()
+    view["tokens"] = c.prompt_tokens + c.completion_tokens
+    if with_text:
+        view.update(prompt=c.prompt, response=c.response)
+    return view
+
+
+def latest_proposal(session: Session, run_id: int) -> Proposal | None:
+    return session.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.id.desc())).first()
+
+
+def proposals(session: Session, run_id: int) -> list[Proposal]:
+    return list(session.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.id)).all())
+
+
+def decisions(session: Session, run_id: int) -> list[Decision]:
+    return list(session.exec(select(Decision).where(Decision.run_id == run_id).order_by(Decision.id)).all())
+
+
+def agent_calls(session: Session, proposal_id: int) -> list[AgentCall]:
+    return list(
+        session.exec(select(AgentCall).where(AgentCall.proposal_id == proposal_id).order_by(AgentCall.id)).all()
+    )
+
+
+def run_agent_calls(session: Session, run_id: int) -> list[AgentCall]:
+    return list(session.exec(select(AgentCall).where(AgentCall.run_id == run_id).order_by(AgentCall.id)).all())
+
+
+def audit_trail(session: Session, run_id: int) -> list[dict]:
+    """Every decision and every control (policy change, pause, resume, stop): who, when, what, hash, comment."""
+    rows = [
+        {
+            "when": d.created_at.isoformat(),
+            "actor": d.actor,
+            "action": d.action,
+            "proposal_id": d.proposal_id,
+            "code_hash": d.code_hash,
+            "comment": d.comment,
+            "diff": d.diff,
+        }
+        for d in decisions(session, run_id)
+    ]
+    controls = session.exec(
+        select(RunEvent).where(RunEvent.run_id == run_id, RunEvent.kind == "control").order_by(RunEvent.id)
+    ).all()
+    for e in controls:
+        p = e.payload
+        what = f"policy → {p.get('approval_mode')}" if p.get("action") == "policy" else p.get("action", "")
+        if p.get("requested"):
+            what += " (at the next stage boundary)"
+        rows.append(
+            {
+                "when": e.created_at.isoformat(),
+                "actor": p.get("actor", ""),
+                "action": what,
+                "proposal_id": None,
+                "code_hash": "",
+                "comment": "",
+                "diff": "",
+            }
+        )
+    return sorted(rows, key=lambda r: r["when"])

@@ -1,0 +1,117 @@
+// Run charts (plotly) over server-binned series; live episodes merge into the last bin exactly as
+// the server bins them (episode i is in bin floor(i / width)), so a long run stays ~1,500 points.
+// Used by the run page, the compare page and the exported HTML report (window.LFCharts).
+(function () {
+  "use strict";
+  const WINDOW = 20; // episodes in the rolling S/C/TO window
+  const OUTCOMES = ["success", "collision", "timeout"];
+  const COLORS = { success: "#2e7d32", collision: "#c62828", timeout: "#ef6c00" };
+
+  function emptySeries() {
+    return {
+      width: 1, episodes: 0, last_index: -1, bin: [], count: [], success: [], collision: [], timeout: [],
+      ret: [], stage: [], eps: [], components: {}, timeline: { bin: [], cell: [], eps_pick: [], count: [] },
+    };
+  }
+
+  /** Add one streamed episode; false if it was already counted (a replayed event). */
+  function addEpisode(s, e, stage, eps) {
+    if (e.index <= s.last_index) return false;
+    const b = Math.floor(e.index / s.width);
+    let i = s.bin.length - 1;
+    if (i < 0 || s.bin[i] !== b) {
+      s.bin.push(b); s.count.push(0); s.ret.push(0); s.stage.push(stage); s.eps.push(eps);
+      for (const o of OUTCOMES) s[o].push(0);
+      for (const name of Object.keys(s.components)) s.components[name].push(null);
+      i += 1;
+    }
+    const n = s.count[i];
+    s.ret[i] = (s.ret[i] * n + e.ret) / (n + 1);
+    if (OUTCOMES.includes(e.outcome)) s[e.outcome][i] += 1;
+    for (const [name, value] of Object.entries(e.components || {})) {
+      if (!s.components[name]) s.components[name] = s.bin.map(() => null);
+      const prev = s.components[name][i];
+      s.components[name][i] = prev === null ? value : (prev * n + value) / (n + 1);
+    }
+    s.count[i] = n + 1;
+    s.stage[i] = stage; s.eps[i] = eps;
+    const t = s.timeline;
+    let j = t.bin.length - 1;
+    while (j >= 0 && t.bin[j] === b && !(t.cell[j] === e.cell && t.eps_pick[j] === !!e.eps_pick)) j--;
+    if (j >= 0 && t.bin[j] === b) t.count[j] += 1;
+    else { t.bin.push(b); t.cell.push(e.cell); t.eps_pick.push(!!e.eps_pick); t.count.push(1); }
+    s.last_index = e.index;
+    s.episodes += 1;
+    return true;
+  }
+
+  /** Rolling rate (%) of one outcome over about WINDOW episodes (ceil(WINDOW / width) bins). */
+  function rolling(s, outcome) {
+    const k = Math.max(1, Math.round(WINDOW / s.width));
+    const out = [];
+    let hits = 0, total = 0;
+    for (let i = 0; i < s.bin.length; i++) {
+      hits += s[outcome][i]; total += s.count[i];
+      if (i >= k) { hits -= s[outcome][i - k]; total -= s.count[i - k]; }
+      out.push(total ? (100 * hits) / total : null);
+    }
+    return out;
+  }
+
+  const xs = (s) => s.bin.map((b) => b * s.width);
+
+  function layout(title, ytitle, extra) {
+    return Object.assign({
+      title: { text: title, font: { size: 14 } }, uirevision: "keep", margin: { t: 36, r: 10, l: 50, b: 40 },
+      xaxis: { title: { text: "episode" } }, yaxis: { title: { text: ytitle } }, legend: { orientation: "h", y: -0.25 },
+      height: 300,
+    }, extra || {});
+  }
+
+  const CONFIG = { responsive: true, displaylogo: false };
+
+  function draw(s, ids) {
+    if (!window.Plotly || s.bin.length === 0) return false;
+    const x = xs(s);
+    const per = s.width > 1 ? ` (bins of ${s.width} episodes)` : "";
+    Plotly.react(ids.outcomes, OUTCOMES.map((o) => ({
+      x, y: rolling(s, o), name: `${o} %`, mode: "lines", line: { color: COLORS[o] },
+    })), layout(`Outcomes, rolling ${WINDOW} episodes`, "%", { yaxis: { range: [0, 100], title: { text: "%" } } }), CONFIG);
+    Plotly.react(ids.ret, [{ x, y: s.ret, name: "return", mode: s.width > 1 || x.length > 300 ? "lines" : "lines+markers", marker: { size: 4 } }],
+      layout(`Episode return${per}`, "return"), CONFIG);
+    const names = Object.keys(s.components).sort();
+    Plotly.react(ids.components, names.map((n) => ({ x, y: s.components[n], name: n, mode: "lines", connectgaps: false })),
+      layout(`Reward components, sum per episode${per}`, "value"), CONFIG);
+    if (ids.curriculum) {
+      const t = s.timeline;
+      const pick = (flag) => {
+        const idx = t.bin.map((_, i) => i).filter((i) => t.eps_pick[i] === flag);
+        return {
+          x: idx.map((i) => t.bin[i] * s.width), y: idx.map((i) => t.cell[i]),
+          text: idx.map((i) => `${t.count[i]} episode(s)`), mode: "markers", type: "scatter",
+          name: flag ? "eps-greedy random pick" : "agents' choice",
+          marker: flag ? { symbol: "x", size: 8, color: "#ef6c00" } : { symbol: "square", size: 7, color: "#2457c5" },
+        };
+      };
+      Plotly.react(ids.curriculum, [pick(false), pick(true)],
+        layout("Curriculum cell over episodes", "", { yaxis: { type: "category", automargin: true } }), CONFIG);
+    }
+    if (ids.eps) {
+      Plotly.react(ids.eps, [{ x, y: s.eps, name: "eps", mode: "lines", line: { shape: "hv" } }],
+        layout("Curriculum exploration eps", "eps", { yaxis: { range: [0, 0.35], title: { text: "eps" } } }), CONFIG);
+    }
+    return true;
+  }
+
+  /** Share of each outcome over the last `n` episodes (from the last bins). */
+  function recentRates(s, n) {
+    const tot = { success: 0, collision: 0, timeout: 0 }; let count = 0;
+    for (let i = s.bin.length - 1; i >= 0 && count < n; i--) {
+      for (const o of OUTCOMES) tot[o] += s[o][i];
+      count += s.count[i];
+    }
+    return { count, ...Object.fromEntries(OUTCOMES.map((o) => [o, count ? (100 * tot[o]) / count : null])) };
+  }
+
+  window.LFCharts = Object.freeze({ emptySeries, addEpisode, rolling, draw, xs, recentRates, WINDOW });
+})();

@@ -1,0 +1,166 @@
+// Proposal review panel: side-by-side / unified reward diff, Approve, Edit and approve (editor,
+// re-validated and dry-run on save, errors marked on their line), Reject with a required comment.
+// Keyboard: a / e / r outside text fields; Escape closes the edit or reject panel (window.LFProposal).
+(function () {
+  "use strict";
+  let current = null; // {id, diff, editor, onDecided}
+
+  const $ = (id) => document.getElementById(id);
+
+  function describe(data, status) {
+    if (typeof data.detail === "string") return data.detail;
+    if (Array.isArray(data.detail)) return data.detail.map((d) => `${d.loc.slice(-1)[0]}: ${d.msg}`).join("; ");
+    return `request failed (${status})`;
+  }
+
+  async function post(path, body) {
+    const res = await fetch(path, {
+      method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
+    });
+    const data = await res.json().catch(() => ({}));
+    return { ok: res.ok, status: res.status, data };
+  }
+
+  function showError(text) {
+    const el = $("action-error");
+    if (el) el.textContent = text || "";
+  }
+
+  function renderDiff(mode) {
+    const el = $("reward-diff");
+    const dataEl = $("proposal-data");
+    if (!el || !dataEl || !window.LFReview) return;
+    if (current.diff) current.diff.destroy();
+    el.textContent = "";
+    const data = JSON.parse(dataEl.textContent);
+    current.diff = mode === "unified"
+      ? window.LFReview.unifiedView(el, { original: data.base, modified: data.code, label: "Reward diff, unified" })
+      : window.LFReview.mergeView(el, {
+        original: data.base, modified: data.code, labels: { original: "active reward", modified: "proposed reward" },
+      });
+    const toggle = $("toggle-diff");
+    toggle.textContent = mode === "unified" ? "Side-by-side view" : "Unified view";
+    toggle.setAttribute("aria-pressed", String(mode === "unified"));
+    $("diff-title").textContent = mode === "unified"
+      ? "Reward code: changes from the active reward, inline"
+      : "Reward code: active (left) vs proposed (right)";
+    current.mode = mode;
+  }
+
+  async function decided(result) {
+    if (!result.ok) { showError(describe(result.data, result.status)); return false; }
+    if (current.onDecided) await current.onDecided();
+    return true;
+  }
+
+  function openEditor() {
+    const panel = $("edit-panel");
+    $("reject-panel").hidden = true;
+    panel.hidden = false;
+    if (!current.editor) {
+      const data = JSON.parse($("proposal-data").textContent);
+      current.editor = window.LFReview.editor($("editor"), { doc: data.code, label: "Reward code editor (Python)" });
+    }
+    current.editor.focus();
+  }
+
+  function showCheck(check) {
+    const out = $("edit-result");
+    window.LFReview.clearErrors(current.editor);
+    out.textContent = "";
+    const list = document.createElement("ul");
+    for (const err of check.errors || []) {
+      if (err.line) window.LFReview.markError(current.editor, err.line, err.message);
+      const li = document.createElement("li"); li.className = "error"; li.textContent = err.message; list.appendChild(li);
+    }
+    for (const w of check.warnings || []) {
+      const li = document.createElement("li"); li.className = "warning"; li.textContent = `warning: ${w}`; list.appendChild(li);
+    }
+    const head = document.createElement("p");
+    head.className = check.ok ? "ok" : "error";
+    head.textContent = check.ok ? "Checks and dry run passed." : "The code is rejected; fix the marked line(s). Approval is blocked.";
+    out.append(head, list);
+  }
+
+  async function validate() {
+    $("edit-result").textContent = "checking…";
+    const res = await post(`/api/proposals/${current.id}/validate`, { reward_code: current.editor.getValue() });
+    if (!res.ok) { $("edit-result").textContent = describe(res.data, res.status); return null; }
+    showCheck(res.data);
+    return res.data;
+  }
+
+  async function approveEdited() {
+    const button = $("approve-edited");
+    button.disabled = true;
+    $("edit-result").textContent = "checking and approving…";
+    try {
+      const res = await post(`/api/proposals/${current.id}/approve`, {
+        reward_code: current.editor.getValue(), comment: $("edit-comment").value,
+      });
+      if (res.status === 422 && res.data.errors) { showCheck({ ok: false, errors: res.data.errors }); return; }
+      if (!res.ok) { $("edit-result").textContent = describe(res.data, res.status); return; }
+      await decided(res);
+    } finally {
+      button.disabled = false;
+    }
+  }
+
+  function openReject() {
+    $("edit-panel").hidden = true;
+    $("reject-panel").hidden = false;
+    $("reject-comment").focus();
+  }
+
+  async function sendReject() {
+    const comment = $("reject-comment").value;
+    if (!comment.trim()) {
+      showError("A rejection needs a comment telling the agents what to change.");
+      $("reject-comment").focus();
+      return;
+    }
+    await decided(await post(`/api/proposals/${current.id}/reject`, { comment }));
+  }
+
+  function onKey(ev) {
+    if (!current || $("proposal")?.dataset.actionable !== "true") return;
+    const t = ev.target;
+    if (ev.key === "Escape") {
+      if (!$("reject-panel").hidden) { $("reject-panel").hidden = true; $("reject").focus(); }
+      return;
+    }
+    if (ev.ctrlKey || ev.metaKey || ev.altKey) return;
+    if (t.closest && t.closest("input, textarea, select, [contenteditable=true], .cm-editor")) return;
+    const action = { a: "approve", e: "edit", r: "reject" }[ev.key];
+    if (action && $(action)) { ev.preventDefault(); $(action).click(); }
+  }
+
+  function init(opts) {
+    const panel = $("proposal");
+    if (!panel) return;
+    current = { id: panel.dataset.proposalId, diff: null, editor: null, onDecided: (opts || {}).onDecided };
+    if (!current.id) return;
+    renderDiff(localStorage.getItem("lf-diff-mode") === "unified" ? "unified" : "split");
+    $("toggle-diff").addEventListener("click", () => {
+      const mode = current.mode === "unified" ? "split" : "unified";
+      localStorage.setItem("lf-diff-mode", mode);
+      renderDiff(mode);
+    });
+    if (panel.dataset.actionable !== "true") return;
+    $("approve").addEventListener("click", async () => decided(await post(`/api/proposals/${current.id}/approve`, {})));
+    $("edit").addEventListener("click", openEditor);
+    $("validate").addEventListener("click", validate);
+    $("approve-edited").addEventListener("click", approveEdited);
+    $("cancel-edit").addEventListener("click", () => { $("edit-panel").hidden = true; $("edit").focus(); });
+    $("reject").addEventListener("click", openReject);
+    $("reject-send").addEventListener("click", sendReject);
+    $("cancel-reject").addEventListener("click", () => { $("reject-panel").hidden = true; $("reject").focus(); });
+  }
+
+  document.addEventListener("keydown", onKey);
+  window.LFProposal = Object.freeze({ init });
+  // The standalone proposal page reloads itself after a decision; the run page calls init itself.
+  document.addEventListener("DOMContentLoaded", () => {
+    if (!document.getElementById("series-data")) init({ onDecided: () => window.location.reload() });
+  });
+})();
