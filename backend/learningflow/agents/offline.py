@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
-from learningflow.agents.memory import Memory
+from learningflow.agents.memory import Memory, RewardVersion
 from learningflow.agents.prompts import render
 from learningflow.agents.team import AgentReply, PlanningContext
 from learningflow.sim.scenarios import get_scenario
@@ -94,6 +94,12 @@ def shaping_bound(c: dict[str, float], scenario: str) -> float:
     return c["progress"] * spec.route_length + c["speed"] * spec.max_steps
 
 
+def reviewer_edit(memory: Memory) -> RewardVersion | None:
+    """The active reward when a reviewer wrote its final form (the rule-based team then keeps it)."""
+    last = memory.reward_versions[-1] if memory.reward_versions else None
+    return last if last is not None and last.author.startswith("reviewer ") else None
+
+
 class OfflineTeam:
     """Fills every role deterministically; labelled "no LLM" wherever it is shown."""
 
@@ -139,8 +145,11 @@ class OfflineTeam:
             shaping_bound=shaping_bound(coefficients, ctx.scenario),
             max_steps=max_steps,
             reviewer_notes=self._notes(ctx),
+            kept_edit=edit.author if (edit := reviewer_edit(ctx.memory)) else "",
         )
 
     def _reward_generation(self, ctx: PlanningContext) -> str:
+        if edit := reviewer_edit(ctx.memory):
+            return render("offline/reward_kept.md.j2", author=edit.author, code=edit.code.strip())
         coefficients, _ = reward_coefficients(ctx.memory, ctx.scenario)
         return render("offline/reward_generation.md.j2", coefficients=coefficients, scenario=ctx.scenario)
