@@ -6,6 +6,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
+from learningflow.rl.presets import METHODS, get_preset
+from learningflow.rl.settings import Algorithm
 from learningflow.sim.scenarios import SCENARIOS
 
 
@@ -21,6 +23,8 @@ class RunCreate(BaseModel):
     approval_mode: Literal["manual", "auto_curriculum", "auto"] = "manual"
     agent_team: Literal["offline", "openai", "replay"] = "offline"
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    method: str = "learningflow"  # a preset of rl.presets: vanilla, learningflow, ...
+    algorithm: Algorithm = "ppo"
     reward_candidates: int = Field(default=1, ge=1, le=16)  # K reward programs per round
     rank_episodes: int = Field(default=4, ge=1, le=1000)  # short evaluation per candidate when K > 1
 
@@ -30,6 +34,19 @@ class RunCreate(BaseModel):
         if value not in SCENARIOS:
             raise ValueError(f"unknown scenario {value!r}; valid scenarios: {', '.join(SCENARIOS)}")
         return value
+
+    @field_validator("method")
+    @classmethod
+    def _known_method(cls, value: str) -> str:
+        if value not in METHODS:
+            raise ValueError(f"unknown method {value!r}; valid methods: {', '.join(METHODS)}")
+        return value
+
+    @model_validator(mode="after")
+    def _method_fits_budget(self) -> RunCreate:
+        if self.stage_episodes <= self.total_episodes:
+            get_preset(self.method).check_budget(-(-self.total_episodes // self.stage_episodes))
+        return self
 
     @model_validator(mode="after")
     def _stage_fits_budget(self) -> RunCreate:

@@ -21,6 +21,7 @@ from learningflow.agents.ranking import ShortEvaluation
 from learningflow.agents.registry import get_team
 from learningflow.agents.team import PlanningContext, PlanningPaused, plan_proposal
 from learningflow.rl.curriculum import eps_at
+from learningflow.rl.presets import fixed_draft, get_preset, stage_kwargs
 from learningflow.rl.recording import EpisodeRecord
 from learningflow.rl.trainer import StageSpec, train_stage
 from learningflow.schemas import RunCreate
@@ -122,6 +123,8 @@ def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
             stage_episodes=data.stage_episodes,
             approval_mode=data.approval_mode,
             seed=data.seed,
+            method=data.method,
+            algorithm=data.algorithm,
             reward_candidates=data.reward_candidates,
             rank_episodes=data.rank_episodes,
             active_reward_code=default_reward_code(data.scenario),
@@ -192,6 +195,8 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
         if run.state != RunState.planning:
             return None
         memory = build_memory(session, run)
+        preset = get_preset(run.method)
+        planned = preset.plans_at(run.stages_done, total_stages(run))
         ctx = PlanningContext(
             scenario=run.scenario,
             stage_index=run.stages_done,
@@ -199,6 +204,7 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
             memory=memory,
             active_reward_code=run.active_reward_code,
             eps=eps_at(run.stages_done),
+            with_analysis=preset.with_analysis,
             reward_candidates=run.reward_candidates,
         )
         ranker = _ranker(session, run) if run.reward_candidates > 1 else None
@@ -208,7 +214,7 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
     except Exception as exc:  # bad LLM settings: the person fixes the environment and resumes
         return _pause(run_id, f"agent team {agent_team!r} cannot be set up: {exc}", [], agent_team)
     try:
-        draft = plan_proposal(ctx, team, ranker)
+        draft = plan_proposal(ctx, team, ranker) if planned else fixed_draft(preset, ctx)
     except PlanningPaused as exc:
         return _pause(run_id, exc.reason, exc.calls, team.label)
     with session_scope() as session:
@@ -238,7 +244,7 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
         session.flush()
         _store_calls(session, run_id, proposal.id, draft.calls, team.label)
         events.record(session, run_id, "proposal", {"proposal_id": proposal.id, "status": proposal.status})
-        automatic = proposal.status == ProposalStatus.pending and not needs_person(run, proposal)
+        automatic = proposal.status == ProposalStatus.pending and (not planned or not needs_person(run, proposal))
         if run.control == RunControl.stop:
             _stop(session, run)
             automatic = False
@@ -522,10 +528,11 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
             cell=proposal.curriculum_cell,
             episodes=min(run.stage_episodes, remaining),
             first_episode=run.episodes_done,
-            eps=eps_at(stage_index),
             seed=run.seed + 1000 * stage_index,
-            checkpoint_in=Path(previous.path) if previous else None,
             checkpoint_out=settings.checkpoints_dir / f"run{run_id}" / f"stage{stage_index}.zip",
+            **stage_kwargs(
+                run.method, run.algorithm, stage_index, total_stages(run), Path(previous.path) if previous else None
+            ),
         )
     try:
         result = train_stage(spec, _episode_sink(run_id, stage_index))

@@ -64,6 +64,7 @@ class Run(SQLModel, table=True):
     active_cell: str = Field(default="", max_length=50)
     error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     seed: int = 0
+    algorithm: str = Field(default="ppo", max_length=10)  # ppo / a2c / dqn / sac
     reward_candidates: int = 1  # K reward programs drawn per planning round
     rank_episodes: int = 4  # episodes of the short evaluation ranking them when K > 1
     created_at: datetime = Field(default_factory=utcnow)
