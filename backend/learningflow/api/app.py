@@ -12,7 +12,7 @@ from fastapi.staticfiles import StaticFiles
 from learningflow import __version__
 from learningflow.api import auth
 from learningflow.api.routes import auth as auth_routes
-from learningflow.api.routes import events, pages, proposals, reports, review, runs, users
+from learningflow.api.routes import docs, events, pages, proposals, reports, review, runs, users
 from learningflow.settings import get_settings
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
@@ -23,7 +23,14 @@ PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 
 def create_app() -> FastAPI:
     # Every route passes the role check of learningflow.auth.policy (public, viewer, reviewer or admin).
-    app = FastAPI(title="LearningFlow Studio", version=__version__, dependencies=[Depends(auth.authorize)])
+    app = FastAPI(
+        title="LearningFlow Studio",
+        version=__version__,
+        dependencies=[Depends(auth.authorize)],
+        openapi_url=None,  # served by routes.docs, signed in; no CDN-based docs pages
+        docs_url=None,
+        redoc_url=None,
+    )
     auth.install(app)
 
     @app.exception_handler(WorkflowError)
@@ -42,9 +49,9 @@ def create_app() -> FastAPI:
     def plotly_js() -> FileResponse:  # plotly's own bundle from the Python package: no CDN
         return FileResponse(PLOTLY_JS, media_type="text/javascript")
 
-    for router in (review.router, reports.router):
+    for router in (runs.router, proposals.router, review.router, reports.router, events.router, pages.router):
         app.include_router(router)
-    for router in (runs.router, proposals.router, events.router, pages.router, auth_routes.router, users.router):
+    for router in (auth_routes.router, users.router, docs.router):
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=get_settings().frontend_dir / "static"), name="static")
     return app

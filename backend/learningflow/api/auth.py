@@ -66,9 +66,7 @@ async def _check_csrf(request: Request, principal: service.Principal) -> None:
 
 async def authorize(request: Request) -> None:
     """App-wide dependency: every route is checked against `auth.policy` before it runs."""
-    route = request.scope.get("route")
-    path = getattr(route, "path_format", request.url.path)
-    needed = policy.required_role(request.method, path)
+    needed = policy.required_role(request.method, request.scope["path"])  # the path the router matched
     principal = await run_in_threadpool(_resolve, request)
     request.state.user = principal
     if request.method not in policy.SAFE_METHODS and not _same_origin(request):

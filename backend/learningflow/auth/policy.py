@@ -1,6 +1,7 @@
-"""Which role each route needs: public, or the least role; reads need viewer, writes reviewer, admin paths admin.
+"""Which role each request needs: public, or the least role; reads need viewer, writes reviewer, admin paths admin.
 
 The default comes from the HTTP method, so a new route is protected without anyone remembering to.
+Rules match the concrete request path (what the router matched), not a route's declared template.
 """
 
 from __future__ import annotations
@@ -12,18 +13,25 @@ SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 
 PUBLIC_PATHS = frozenset({"/health", "/login"})
 PUBLIC_PREFIXES = ("/static/",)
-ADMIN_PREFIXES = ("/api/users", "/admin")
-# Writes any signed-in account may do to itself.
-SELF_SERVICE = frozenset({("POST", "/logout"), ("POST", "/api/auth/tokens"), ("DELETE", "/api/auth/tokens/{token_id}")})
+ADMIN_PATHS = ("/api/users", "/admin")  # the path itself and everything below it
+# Writes any signed-in account may do to itself: sign out, create and revoke its own API tokens.
+SELF_SERVICE = {"POST": ("/logout", "/api/auth/tokens"), "DELETE": ("/api/auth/tokens/",)}
+
+
+def _under(path: str, roots: tuple[str, ...]) -> bool:
+    return any(path == root or path.startswith(root.rstrip("/") + "/") for root in roots)
 
 
 def required_role(method: str, path: str) -> Role | None:
-    """None for a public route, else the least role that may call `method path` (path as declared)."""
+    """None for a public request, else the least role that may send `method` to `path`."""
     if path in PUBLIC_PATHS or path.startswith(PUBLIC_PREFIXES):
         return None
-    if path.startswith(ADMIN_PREFIXES):
+    if _under(path, ADMIN_PATHS):
         return Role.admin
-    if method in SAFE_METHODS or (method, path) in SELF_SERVICE:
+    if method in SAFE_METHODS:
+        return Role.viewer
+    own = SELF_SERVICE.get(method, ())
+    if path in own or any(p.endswith("/") and path.startswith(p) for p in own):
         return Role.viewer
     return Role.reviewer
 
