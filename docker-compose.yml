@@ -28,6 +28,9 @@ services:
       DATABASE_URL: postgresql+psycopg://learningflow:learningflow@postgres:5432/learningflow
       REDIS_URL: redis://redis:6379/0
       LEARNINGFLOW_DATA_DIR: /data
+      # Refuse to start without them: the key signs CSRF tokens, the password is the first admin's.
+      LEARNINGFLOW_SECRET_KEY: ${LEARNINGFLOW_SECRET_KEY:?set LEARNINGFLOW_SECRET_KEY to a long random string}
+      LEARNINGFLOW_ADMIN_PASSWORD: ${LEARNINGFLOW_ADMIN_PASSWORD:?set LEARNINGFLOW_ADMIN_PASSWORD for the first admin}
     volumes:
       - appdata:/data
     depends_on:
