@@ -29,6 +29,8 @@ class ShortEvaluation:
         return [self.evaluate(code, cell) for code in codes]
 
     def evaluate(self, code: str, cell: str) -> dict:
+        """Rates and score of one candidate; {"error": ..., "score": None} when its reward fails in training."""
+        from learningflow.agents.sandbox import RewardRuntimeError
         from learningflow.rl.trainer import StageSpec, train_stage
 
         records: list[EpisodeRecord] = []
@@ -45,7 +47,10 @@ class ShortEvaluation:
                 checkpoint_out=Path(tmp) / "candidate.zip",
                 n_envs=1,  # in-process: a few episodes do not pay for env processes
             )
-            train_stage(spec, records.extend)
+            try:
+                train_stage(spec, records.extend)
+            except RewardRuntimeError as exc:  # the code's fault, unlike any other failure here
+                return {"error": str(exc), "episodes": len(records), "score": None}
         n = max(len(records), 1)
         rates = {o: sum(r.outcome == o for r in records) / n for o in ("success", "collision", "timeout")}
         return {**rates, "episodes": len(records), "score": round(rates["success"] - rates["collision"], 4)}

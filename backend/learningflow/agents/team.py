@@ -220,14 +220,29 @@ def _reward_candidate(index, responder, shared, inputs, ctx, calls) -> RewardCan
     return RewardCandidate(index=index, error=error)
 
 
-def rank_candidates(candidates: list[RewardCandidate], cell: str, ranker: Ranker | None) -> None:
-    """Rank the valid candidates by their short evaluation's score (higher is better), in place."""
+def rank_candidates(candidates: list[RewardCandidate], cell: str, ranker: Ranker | None, calls) -> None:
+    """Rank the valid candidates by their short evaluation's score (higher is better), in place.
+
+    A candidate whose reward fails during the evaluation is marked failed; any other failure of
+    the evaluation is the environment's and pauses the round.
+    """
     valid = [c for c in candidates if not c.error]
     if len(valid) < 2 or ranker is None:
         return
-    for candidate, evaluation in zip(valid, ranker([c.code for c in valid], cell), strict=True):
+    try:
+        evaluations = ranker([c.code for c in valid], cell)
+    except Exception as exc:
+        raise PlanningPaused(
+            f"the short evaluation ranking the reward candidates failed (not the reward code's fault): "
+            f"{type(exc).__name__}: {exc}. Nothing is lost; fix the cause and resume the run.",
+            calls,
+        ) from exc
+    for candidate, evaluation in zip(valid, evaluations, strict=True):
         candidate.evaluation = evaluation
-    for rank, candidate in enumerate(sorted(valid, key=lambda c: (-c.evaluation["score"], c.index)), start=1):
+        if evaluation.get("score") is None:
+            candidate.error = f"reward: failed during the short evaluation: {evaluation.get('error', 'no score')}"
+    ranked = sorted((c for c in valid if not c.error), key=lambda c: (-c.evaluation["score"], c.index))
+    for rank, candidate in enumerate(ranked, start=1):
         candidate.rank = rank
 
 
@@ -257,7 +272,7 @@ def plan_proposal(ctx: PlanningContext, responder: Responder, ranker: Ranker | N
     rew_inputs = {"reward_feedback": feedback["reward_feedback"], "reward_analysis": rew_analysis, "cell": cell}
     candidates = [_reward_candidate(i, responder, shared, rew_inputs, ctx, calls) for i in range(ctx.reward_candidates)]
     if cell:
-        rank_candidates(candidates, cell, ranker)
+        rank_candidates(candidates, cell, ranker, calls)
     valid = sorted((c for c in candidates if not c.error), key=lambda c: (c.rank or 0, c.index))
     reward_error = "" if valid else candidates[-1].error
     return ProposalDraft(
