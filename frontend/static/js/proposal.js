@@ -158,7 +158,8 @@
   }
 
   document.addEventListener("keydown", onKey);
-  window.LFProposal = Object.freeze({ init });
+  // editor(): the open editor's handle (LFReview.editor API), or null before "Edit" was pressed.
+  window.LFProposal = Object.freeze({ init, editor: () => (current && current.editor) || null });
   // The standalone proposal page reloads itself after a decision; the run page calls init itself.
   document.addEventListener("DOMContentLoaded", () => {
     if (!document.getElementById("series-data")) init({ onDecided: () => window.location.reload() });

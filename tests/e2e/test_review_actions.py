@@ -1,0 +1,147 @@
+"""The review actions in a real browser against a real worker: edit-and-approve (a syntax error first,
+shown on its line and blocking), reject with a required comment and re-plan, stale proposals, keyboard."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import expect
+
+pytestmark = pytest.mark.browser
+
+SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
+BAD_CODE = "def reward(state):\n    progress = 0.02 * state.progress\n    total = (progress +\n    return total, {}\n"
+
+
+def shoot(page, name: str) -> None:
+    """Screenshots for the README, only when asked (LF_SCREENSHOTS=1), so test runs leave the tree clean."""
+    if os.environ.get("LF_SCREENSHOTS") == "1":
+        SCREENSHOTS.mkdir(parents=True, exist_ok=True)
+        page.screenshot(path=str(SCREENSHOTS / name), full_page=True)
+
+
+def new_run(stack, **fields) -> int:
+    body = {"name": "review test", "total_episodes": 4, "stage_episodes": 4, "approval_mode": "manual", **fields}
+    run = stack.http.post("/api/runs", json=body).raise_for_status().json()
+    stack.wait_state(run["id"], "awaiting_review", timeout=120)
+    return run["id"]
+
+
+def open_run(browser, stack, run_id: int, width: int = 1280):
+    page = browser.new_page(viewport={"width": width, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    stack.login(page)
+    page.goto(f"{stack.base_url}/runs/{run_id}")
+    expect(page.locator("#proposal-status")).to_have_text("pending", timeout=60_000)
+    return page, errors
+
+
+def test_edit_with_syntax_error_blocks_then_edit_and_approve(browser, sqlite_stack):
+    run_id = new_run(sqlite_stack)
+    page, errors = open_run(browser, sqlite_stack, run_id)
+    proposal_id = int(page.locator("#proposal").get_attribute("data-proposal-id"))
+    proposed = sqlite_stack.http.get(f"/api/proposals/{proposal_id}").json()["reward_code"]
+
+    page.locator("body").press("e")  # keyboard access: e opens the editor
+    expect(page.locator("#edit-panel")).to_be_visible()
+    expect(page.locator("#editor .cm-content")).to_be_visible()
+    page.evaluate("code => LFProposal.editor().setValue(code)", BAD_CODE)
+    page.locator("#approve-edited").click()
+    # The API's error is marked on line 3 of the editor and the approval is blocked.
+    expect(page.locator("#editor .cm-lf-errorMessage")).to_contain_text("line 3", timeout=30_000)
+    expect(page.locator("#editor .cm-lf-errorLine")).to_have_count(1)
+    expect(page.locator("#edit-result")).to_contain_text("Approval is blocked")
+    assert sqlite_stack.http.get(f"/api/proposals/{proposal_id}").json()["status"] == "pending"
+    assert sqlite_stack.run(run_id)["decisions"] == []
+    shoot(page, "proposal-edit-error.png")
+
+    # Fix it: a real edit typed into the editor, checked, then approved.
+    page.evaluate("code => LFProposal.editor().setValue(code)", proposed)
+    page.locator("#editor .cm-content").click()
+    page.keyboard.press("Control+Home")
+    page.keyboard.press("End")
+    page.keyboard.press("Enter")
+    page.keyboard.type("# reviewed: shaping kept small")
+    page.locator("#validate").click()
+    expect(page.locator("#edit-result")).to_contain_text("Checks and dry run passed", timeout=60_000)
+    expect(page.locator("#editor .cm-lf-errorLine")).to_have_count(0)
+    page.fill("#edit-comment", "added a note for the next reviewer")
+    page.locator("#approve-edited").click()
+    expect(page.locator("#proposal-status")).not_to_have_text("pending", timeout=60_000)
+
+    decision = sqlite_stack.run(run_id)["decisions"][0]
+    assert decision["action"] == "edit_approve"
+    assert decision["proposed_code"] == proposed
+    assert "# reviewed: shaping kept small" in decision["final_code"]
+    assert "+    # reviewed: shaping kept small" in decision["diff"]
+    assert decision["comment"] == "added a note for the next reviewer"
+    expect(page.locator("#audit")).to_contain_text("edit_approve", timeout=30_000)
+    expect(page.locator("#audit")).to_contain_text(decision["code_hash"][:12])
+    sqlite_stack.wait_state(run_id, "done", timeout=180)
+    assert errors == []
+
+
+def test_reject_needs_comment_replans_and_stale_proposal(browser, sqlite_stack):
+    run_id = new_run(sqlite_stack, total_episodes=8)
+    page, errors = open_run(browser, sqlite_stack, run_id)
+    first_id = page.locator("#proposal").get_attribute("data-proposal-id")
+
+    page.locator("body").press("r")  # keyboard: r opens the rejection form with the comment focused
+    expect(page.locator("#reject-comment")).to_be_focused()
+    page.locator("#reject-send").click()  # no comment: refused in the page, nothing sent
+    expect(page.locator("#action-error")).to_contain_text("needs a comment")
+    assert sqlite_stack.http.get(f"/api/proposals/{first_id}").json()["status"] == "pending"
+    # The API refuses a blank comment too, with what to fix.
+    blank = sqlite_stack.http.post(f"/api/proposals/{first_id}/reject", json={"comment": "  "})
+    assert blank.status_code == 422 and "comment" in blank.text
+
+    page.fill("#reject-comment", "prefer a denser cell next")
+    page.locator("#reject-send").click()
+    # The agents re-plan with the comment in their prompts; the new proposal appears live.
+    expect(page.locator("#proposal")).not_to_have_attribute("data-proposal-id", first_id, timeout=120_000)
+    expect(page.locator("#proposal-status")).to_have_text("pending")
+    second_id = page.locator("#proposal").get_attribute("data-proposal-id")
+    assert sqlite_stack.http.get(f"/api/proposals/{first_id}").json()["status"] == "rejected"
+    calls = sqlite_stack.http.get(f"/api/runs/{run_id}/agent-calls").json()
+    replanned = [c for c in calls if c["proposal_id"] == int(second_id)]
+    prompt = sqlite_stack.http.get(f"/api/agent-calls/{replanned[0]['id']}").json()["prompt"]
+    assert "prefer a denser cell next" in prompt
+    expect(page.locator("#audit")).to_contain_text("prefer a denser cell next", timeout=30_000)
+    expect(page.locator("#agent-calls")).to_have_count(1)
+
+    # A second reviewer has the proposal open; the run is stopped meanwhile: the proposal goes stale.
+    other = browser.new_page(viewport={"width": 1280, "height": 900})
+    sqlite_stack.login(other)
+    other.goto(f"{sqlite_stack.base_url}/proposals/{second_id}")
+    expect(other.locator("#approve")).to_be_visible()
+    page.locator("#stop").click()
+    page.locator("#stop").click()  # second click confirms
+    expect(page.locator("#run-state")).to_have_text("stopped", timeout=30_000)
+    expect(page.locator("#stale-banner")).to_be_visible(timeout=30_000)
+    expect(page.locator("#approve")).to_have_count(0)
+    other.reload()
+    expect(other.locator("#stale-banner")).to_contain_text("stale")
+    expect(other.locator("#proposal-status")).to_have_text("stale")
+    expect(other.locator("#approve")).to_have_count(0)
+    late = sqlite_stack.http.post(f"/api/proposals/{second_id}/approve", json={})
+    assert late.status_code == 409 and "stale" in late.json()["detail"]
+    assert errors == []
+
+
+def test_narrow_screen_and_keyboard_approve(browser, sqlite_stack):
+    run_id = new_run(sqlite_stack)
+    page, errors = open_run(browser, sqlite_stack, run_id, width=420)
+    expect(page.locator("#reward-diff .cm-mergeView")).to_be_visible()
+    page.locator("#toggle-diff").click()  # unified diff instead of side by side
+    expect(page.locator("#reward-diff .lf-unified-view")).to_be_visible()
+    expect(page.locator("#toggle-diff")).to_have_attribute("aria-pressed", "true")
+    # Tab to the Approve button and press Enter: the review actions work without a mouse.
+    page.locator("#approve").focus()
+    page.keyboard.press("Enter")
+    expect(page.locator("#proposal-status")).to_have_text("approved", timeout=60_000)
+    assert sqlite_stack.run(run_id)["decisions"][0]["action"] == "approve"
+    sqlite_stack.wait_state(run_id, "done", timeout=180)
+    assert errors == []
