@@ -199,6 +199,13 @@ def test_check_env_on_every_registered_id(env_id):
     sb3_check_env(env.unwrapped, warn=True)
 
 
+def test_nested_config_overrides_keep_scenario_defaults():
+    env = make_unwrapped("merging", config={"mpc": {"solver": "ipopt"}})
+    assert env.controller.config.solver == "ipopt"
+    assert env.controller.config.horizon == env.cfg.mpc.horizon == 6  # scenario default kept
+    assert env.controller.config.dt == pytest.approx(env.cfg.mpc_substeps / 15)
+
+
 def test_registry_and_descriptions():
     assert set(SCENARIOS) == {"merging", "overtaking"}
     text = scenario_description("merging")
@@ -217,6 +224,8 @@ def test_bad_configs_list_valid_values():
         make_env("merging", config={"low_level": "pid"})
     with pytest.raises(ValueError, match="'sqp' or 'ipopt'"):
         make_env("merging", config={"mpc": {"solver": "osqp"}})
+    with pytest.raises(ValueError, match=r"mpc\.solvr; valid keys of mpc: horizon, dt, solver"):
+        make_env("merging", config={"mpc": {"solvr": "ipopt"}})
     env = make_env("merging")
     with pytest.raises(ValueError, match="valid options: cell"):
         env.reset(options={"density": "high"})

@@ -109,6 +109,7 @@ def _merge_stats(stats: list[MPCStats]) -> MPCStats:
         out.solves += s.solves
         out.fallbacks += s.fallbacks
         out.solve_seconds += s.solve_seconds
+        out.solve_cpu_seconds += s.solve_cpu_seconds
     return out
 
 
@@ -119,8 +120,8 @@ def measure(rounds: int = 5, steps: int = 40) -> dict:
         Subject("merging_highway", _ours("merging", low_level="highway"), _multi),
         Subject("overtaking_mpc", _ours("overtaking"), _multi),
         Subject("overtaking_highway", _ours("overtaking", low_level="highway"), _multi),
-        Subject("merging_ipopt", _ours("merging", mpc={"solver": "ipopt", "horizon": 8}), _multi),
-        Subject("overtaking_ipopt", _ours("overtaking", mpc={"solver": "ipopt", "horizon": 8}),
+        Subject("merging_ipopt", _ours("merging", mpc={"solver": "ipopt"}), _multi),
+        Subject("overtaking_ipopt", _ours("overtaking", mpc={"solver": "ipopt"}),
                 _multi),
         Subject("stock_merge", _stock("merge-v0"), _discrete),
         Subject("stock_highway_fast", _stock("highway-fast-v0"), _discrete),

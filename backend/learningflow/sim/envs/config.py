@@ -25,22 +25,36 @@ class ScenarioConfig(BaseModel):
     perception_distance: float = Field(150.0, gt=0)  # m, farther vehicles are not observed
     waypoint_spacing: float = Field(10.0, gt=0)  # m, between the reference waypoints
     low_level: LowLevel = "mpc"  # "highway" = highway-env's own P controllers (benchmark)
-    mpc: MPCConfig = MPCConfig(horizon=8)  # its dt is replaced, see mpc_substeps
+    mpc: MPCConfig = MPCConfig(horizon=6)  # 1.2 s ahead; its dt is replaced, see mpc_substeps
     # Sub-steps per MPC interval: the MPC's dt is mpc_substeps / simulation_frequency and its
     # first control is held over that interval (the zero-order hold its model assumes), so
     # the plan is applied sub-step by sub-step, never one control for a whole policy period.
-    mpc_substeps: int = Field(2, ge=1, le=10)
+    mpc_substeps: int = Field(3, ge=1, le=10)
     comfort_acc: float = Field(3.0, gt=0)  # m/s^2, slope of the reference speed profile
     fast_road: bool = True  # pruned neighbour/lane/collision queries, same results as stock
 
 
-def validate_config(cls: type[BaseModel], overrides: dict | None, base: dict | None = None):
-    """Build a config; an unknown key fails with the list of valid keys."""
-    data = {**(base or {}), **(overrides or {})}
+def _merge_checked(cls: type[BaseModel], data: dict, defaults: BaseModel | None,
+                   where: str) -> dict:
+    """Check keys against `cls` (recursively) and lay nested dicts over nested defaults."""
     unknown = sorted(set(data) - set(cls.model_fields))
     if unknown:
-        raise ValueError(f"unknown config key(s) {', '.join(map(repr, unknown))}; "
-                         f"valid keys: {', '.join(cls.model_fields)}")
+        raise ValueError(f"unknown config key(s) {', '.join(where + k for k in unknown)}; "
+                         f"valid keys{' of ' + where[:-1] if where else ''}: "
+                         f"{', '.join(cls.model_fields)}")
+    out = dict(data)
+    for name, value in data.items():
+        default = getattr(defaults, name, None) if defaults is not None else \
+            cls.model_fields[name].default
+        if isinstance(value, dict) and isinstance(default, BaseModel):
+            out[name] = {**default.model_dump(),
+                         **_merge_checked(type(default), value, default, f"{where}{name}.")}
+    return out
+
+
+def validate_config(cls: type[BaseModel], overrides: dict | None, base: dict | None = None):
+    """Build a config; an unknown key (also nested, e.g. mpc.solvr) fails listing valid keys."""
+    data = _merge_checked(cls, {**(base or {}), **(overrides or {})}, None, "")
     try:
         return cls.model_validate(data)
     except ValidationError as exc:  # pydantic lists the allowed literals already

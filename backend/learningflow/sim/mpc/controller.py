@@ -23,19 +23,22 @@ class MPCStats:
 
     solves: int = 0
     fallbacks: int = 0
-    solve_seconds: list[float] = field(default_factory=list)
+    solve_seconds: list[float] = field(default_factory=list)  # wall clock per solve
+    solve_cpu_seconds: list[float] = field(default_factory=list)  # thread CPU time per solve
 
     @property
     def fallback_rate(self) -> float:
         return self.fallbacks / self.solves if self.solves else 0.0
 
     def summary_ms(self) -> dict[str, float]:
-        """Mean / p50 / p99 solve time in ms and the fallback rate."""
-        t = np.asarray(self.solve_seconds) * 1e3
-        if t.size == 0:
-            return {"mean_ms": 0.0, "p50_ms": 0.0, "p99_ms": 0.0, "fallback_rate": 0.0}
-        return {"mean_ms": float(t.mean()), "p50_ms": float(np.percentile(t, 50)),
-                "p99_ms": float(np.percentile(t, 99)), "fallback_rate": self.fallback_rate}
+        """Mean / p50 / p99 solve time in ms (wall and CPU) and the fallback rate."""
+        out = {"fallback_rate": self.fallback_rate}
+        for prefix, samples in (("", self.solve_seconds), ("cpu_", self.solve_cpu_seconds)):
+            t = np.asarray(samples) * 1e3 if samples else np.zeros(1)
+            out.update({f"{prefix}mean_ms": float(t.mean()),
+                        f"{prefix}p50_ms": float(np.percentile(t, 50)),
+                        f"{prefix}p99_ms": float(np.percentile(t, 99))})
+        return out
 
 
 @dataclass(frozen=True)
@@ -76,6 +79,7 @@ class MPCController:
         res = self.solver.solve(pack_params(state, self.u_prev, reference), self._w0)
         self.stats.solves += 1
         self.stats.solve_seconds.append(res.seconds)
+        self.stats.solve_cpu_seconds.append(res.cpu_seconds)
         if res.success:
             plan = res.w.reshape(self.horizon, N_CONTROLS)
             # Warm start: the plan shifted by one step, last control repeated.

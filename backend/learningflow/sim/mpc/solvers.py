@@ -31,8 +31,9 @@ class SolveResult:
     cost: float
     success: bool
     iterations: int
-    seconds: float
+    seconds: float  # wall clock
     status: str
+    cpu_seconds: float = 0.0  # this thread's CPU time: insensitive to other processes' load
 
 
 def compiler_available() -> bool:
@@ -125,13 +126,13 @@ class MPCSolver:
         kwargs = dict(x0=w0, p=params, lbx=prob.lbw, ubx=prob.ubw, lbg=prob.lbg, ubg=prob.ubg)
         if self.cfg.solver == "ipopt":
             kwargs.update(lam_x0=self._lam_x, lam_g0=self._lam_g)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.thread_time()
         try:
             sol = self._nlpsol(**kwargs)
         except RuntimeError as exc:  # evaluation errors surface as exceptions in CasADi
             return SolveResult(np.asarray(w0, float), float("inf"), False, 0,
                                time.perf_counter() - t0, f"exception: {exc}")
-        seconds = time.perf_counter() - t0
+        seconds, cpu = time.perf_counter() - t0, time.thread_time() - c0
         stats = self._nlpsol.stats()
         w = np.asarray(sol["x"]).ravel()
         cost = float(sol["f"])
@@ -142,7 +143,7 @@ class MPCSolver:
         if ok and self.cfg.solver == "ipopt":
             self._lam_x = np.asarray(sol["lam_x"]).ravel()
             self._lam_g = np.asarray(sol["lam_g"]).ravel()
-        return SolveResult(w, cost, ok, int(stats.get("iter_count", 0)), seconds, status)
+        return SolveResult(w, cost, ok, int(stats.get("iter_count", 0)), seconds, status, cpu)
 
     def _feasible(self, w: np.ndarray, params: np.ndarray, tol: float = 1e-6) -> bool:
         """Constraints and bounds hold at w (used when the SQP stops on a vanishing step)."""
