@@ -127,3 +127,13 @@ def test_recorded_states_are_used_by_default() -> None:
     report = check_reward(default_reward_code("merging"), "merging")
     assert report.ok, report.errors
     assert report.n_states == 200
+
+
+def test_states_with_numpy_values_are_an_environment_error(states: list[RewardState]) -> None:
+    import dataclasses
+
+    import numpy as np
+
+    bad = [dataclasses.replace(states[0], progress=np.float64(1.0)), *states[1:]]
+    with pytest.raises(SandboxEnvironmentError, match="RewardState.progress"):
+        check_reward(default_reward_code("merging"), "merging", bad)

@@ -166,8 +166,8 @@ def test_budget_stops_runaway_work_per_call(state: RewardState) -> None:
     code = """
 def reward(state):
     n = 0.0
-    for i in range(10000):
-        for j in range(10000):
+    for i in range(5000):
+        for j in range(5000):
             n += 1.0
     return n, {"n": n}
 """
@@ -177,3 +177,26 @@ def reward(state):
     # the budget is per call: a cheap call afterwards is unaffected
     cheap = compile_reward("def reward(state):\n    return 1.0, {'a': 1.0}\n")
     assert cheap(dataclasses.replace(state, step=1)) == (1.0, {"a": 1.0})
+
+
+def test_non_plain_state_values_are_an_environment_error(state: RewardState) -> None:
+    import numpy as np
+    from learningflow.agents.sandbox import SandboxEnvironmentError
+
+    program = compile_reward("def reward(state):\n    x = 0.1 * state.speed\n    return x, {'x': x}\n")
+    bad = dataclasses.replace(state, speed=np.float64(3.0))
+    with pytest.raises(SandboxEnvironmentError, match="RewardState.speed holds a numpy.float64"):
+        program(bad)
+    # fields the code does not read are not its concern
+    assert program(dataclasses.replace(state, front_gap=np.float64(3.0)))[0] == pytest.approx(0.1 * state.speed)
+
+
+def test_isinstance_accepts_the_builtin_type_names(state: RewardState) -> None:
+    code = (
+        "def reward(state):\n"
+        "    c = {'a': 1.0}\n"
+        "    ok = isinstance(c, dict) and isinstance(state.density, (str, list)) and isinstance(1.0, float)\n"
+        "    x = 1.0 if ok else 0.0\n"
+        "    return x, {'x': x}\n"
+    )
+    assert compile_reward(code)(state)[0] == 1.0

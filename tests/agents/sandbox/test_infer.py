@@ -49,7 +49,7 @@ def test_float_arithmetic_has_no_guard_calls() -> None:
     )
     names = _names(code)
     assert not names & {"_mul_", "_add_", "_pow_", "_getattr_", "_write_", "_getitem_", "sum"}
-    assert "_npraw_" in names and "_rawsum_" in names
+    assert "_rawsum_" in names
 
 
 def test_unknown_products_keep_their_guard() -> None:
@@ -57,12 +57,12 @@ def test_unknown_products_keep_their_guard() -> None:
     assert "_mul_" in _names(code)
 
 
-def test_numpy_on_a_list_stays_counted(state: RewardState) -> None:
-    code = (
-        "def reward(state):\n    a = np.exp([0.0] * 10000)\n    b = np.exp([0.0] * 10000)\n    return 0.0, {'a': 0.0}\n"
-    )
-    assert "_npraw_" not in _names(code)
-    with pytest.raises(RewardRuntimeError, match="loop iterations / built elements"):
+def test_numpy_returns_plain_floats_and_refuses_arrays(state: RewardState) -> None:
+    code = "def reward(state):\n    x = np.clip(state.speed, 0.0, 1.0)\n    return x, {'x': x}\n"
+    total, _ = compile_reward(code)(state)
+    assert type(total) is float
+    code = "def reward(state):\n    a = np.exp([0.0] * 100)\n    return 0.0, {'a': 0.0}\n"
+    with pytest.raises(RewardRuntimeError, match="np.exp returned an array"):
         compile_reward(code)(state)
 
 

@@ -19,7 +19,7 @@ from typing import Any
 import learningflow
 from learningflow.agents.sandbox.errors import RewardCodeError, SandboxEnvironmentError
 from learningflow.agents.sandbox.magnitude import SLOW_CALL_US, analyse
-from learningflow.agents.sandbox.program import compile_reward
+from learningflow.agents.sandbox.program import compile_reward, explain_field_types
 from learningflow.agents.sandbox.states import loiter_probes, recorded_states, terminal_probes
 from learningflow.sim.reward_state import RewardState
 
@@ -79,6 +79,8 @@ def check_reward(
     given = list(recorded_states(scenario) if states is None else states)
     if not given or not all(type(s) is RewardState for s in given):
         raise SandboxEnvironmentError("check_reward needs a non-empty list of RewardState")
+    for s in given:
+        explain_field_types(s)  # a simulator bug must not look like a reward-code failure
     probes = terminal_probes(given) + loiter_probes(given)
     evaluated = given + probes
     report.n_states, report.n_probes = len(given), len(probes)

@@ -45,7 +45,34 @@ class Namespace:
 
 
 MATH = Namespace("math", {n: getattr(math, n) for n in MATH_NAMES})
-NP_RAW = Namespace("np", {n: getattr(np, n) for n in NP_NAMES})  # only ever called on scalars
+
+
+def _scalar_np(name: str, fn: Callable[..., Any]) -> Callable[..., Any]:
+    """A numpy function that returns a plain float (or bool) and refuses to return arrays.
+
+    Keeping numpy objects out of reward code keeps `np.float64 * list` (an array as big as the
+    list) and array arithmetic out of it too: every value the code holds is a Python value.
+    """
+
+    def wrapped(*args: Any, **kwargs: Any) -> Any:
+        result = fn(*args, **kwargs)
+        t = type(result)
+        if t is np.float64 or (isinstance(result, np.number) and not isinstance(result, np.complexfloating)):
+            return float(result)
+        if t is np.bool_:
+            return bool(result)
+        if t is np.ndarray and result.ndim == 0 and result.dtype.kind in "fiub":
+            return result.item() if result.dtype.kind == "b" else float(result)
+        raise RewardRuntimeError(
+            f"np.{name} returned {'an array' if t is np.ndarray else t.__name__}; numpy in reward "
+            f"code works on single numbers: apply np.{name} to one value at a time"
+        )
+
+    wrapped.__name__ = name
+    return wrapped
+
+
+NP = Namespace("np", {n: _scalar_np(n, f) if callable(f := getattr(np, n)) else f for n in NP_NAMES})
 
 _SEQUENCES = (str, list, tuple, bytes)
 # Iterables whose length is fixed while a loop runs over them (a dict raises if resized).
@@ -194,19 +221,6 @@ def make_globals(budget: Budget) -> dict[str, Any]:
     def _apply_(fn: Callable[..., Any], *args: Any, **kwargs: Any) -> Any:
         return fn(*args, **kwargs)
 
-    def _np(fn: Any) -> Any:
-        if not callable(fn):
-            return fn
-
-        def wrapped(*args: Any, **kwargs: Any) -> Any:
-            result = fn(*args, **kwargs)
-            if type(result) is np.ndarray:  # arrays only come from sequences: count the elements
-                budget.charge(result.size)
-            return result
-
-        wrapped.__name__ = fn.__name__
-        return wrapped
-
     def _copying(fn: Callable[..., Any]) -> Callable[..., Any]:
         def wrapped(*args: Any, **kwargs: Any) -> Any:
             result = fn(*args, **kwargs)
@@ -216,17 +230,22 @@ def make_globals(budget: Budget) -> dict[str, Any]:
         wrapped.__name__ = fn.__name__
         return wrapped
 
+    copying = {t: _copying(t) for t in (list, tuple, dict, sorted, str)}
+    as_type = {wrapper: t for t, wrapper in copying.items() if isinstance(t, type)}
+
+    def _isinstance(obj: object, classes: Any) -> bool:
+        if type(classes) is tuple:
+            return isinstance(obj, tuple(as_type.get(c, c) for c in classes))
+        return isinstance(obj, as_type.get(classes, classes))
+
     curated: dict[str, Any] = {name: getattr(builtins, name) for name in SAFE_BUILTINS}
-    curated.update(
-        range=_range, round=_round, sum=_sum,
-        list=_copying(list), tuple=_copying(tuple), dict=_copying(dict), sorted=_copying(sorted),
-    )  # fmt: skip
+    curated.update(range=_range, round=_round, sum=_sum, isinstance=_isinstance)
+    curated.update({t.__name__: wrapper for t, wrapper in copying.items()})
     return {
         "__builtins__": curated,
         "__name__": "reward_sandbox",
         "math": MATH,
-        "np": Namespace("np", {n: _np(getattr(np, n)) for n in NP_NAMES}),
-        "_npraw_": NP_RAW,
+        "np": NP,
         "_rawsum_": sum,
         "_getattr_": _getattr_,
         "_getitem_": operator.getitem,

@@ -1,7 +1,7 @@
 """Static kinds of reward expressions, to leave provably harmless arithmetic unguarded (it is hot).
 
-A kind is a pair: `scalar` (a real number, never an array or sequence) and `nsn` (never a
-Python sequence and never a Python int: floats and numpy values). `float * x` can then neither
+A kind is a pair: `scalar` (a real number) and `nsn` (never a Python sequence and never a
+Python int, e.g. a float, or the result of float arithmetic on an unknown operand). `float * x` can then neither
 repeat a sequence nor grow an integer, whatever `x` is, so it needs no runtime guard.
 """
 
@@ -24,7 +24,7 @@ class Kind:
 
 FLOAT = Kind(True, True)
 NUMBER = Kind(True, False)  # int, bool, or float: a scalar that may be a Python int
-NUMPYISH = Kind(False, True)  # a float or a numpy value (maybe an array)
+FLOATISH = Kind(False, True)  # float arithmetic on something unknown: a float, or an error
 UNKNOWN = Kind(False, False)
 
 _MATH_INT = frozenset({"floor", "ceil", "trunc", "isfinite", "isnan", "isinf"})
@@ -109,16 +109,11 @@ class Kinds:
             return NUMBER if all(self.of(o).scalar for o in operands) else UNKNOWN
         return UNKNOWN
 
-    def scalar_args(self, node: ast.Call) -> bool:
-        return all(not isinstance(a, ast.Starred) and self.of(a).scalar for a in node.args) and all(
-            kw.arg is not None and self.of(kw.value).scalar for kw in node.keywords
-        )
-
     def _call(self, node: ast.Call) -> Kind:
         func = node.func
         if isinstance(func, ast.Attribute) and isinstance(func.value, ast.Name):
-            if func.value.id == "np":
-                return Kind(self.scalar_args(node), True)
+            if func.value.id == "np":  # the sandbox's np returns plain floats (bool for isfinite)
+                return NUMBER if func.attr == "isfinite" else FLOAT
             if func.value.id == "math":
                 return NUMBER if func.attr in _MATH_INT else FLOAT
             return UNKNOWN
@@ -140,7 +135,7 @@ class Kinds:
 
 
 def mark(function: ast.FunctionDef, param: str) -> None:
-    """Set `lf_native` on arithmetic that needs no guard and `lf_raw_np` on numpy calls on scalars."""
+    """Set `lf_native` on every BinOp: True where the operation needs no runtime guard."""
     kinds = Kinds(function, param)
     for node in ast.walk(function):
         if isinstance(node, ast.BinOp):
@@ -154,10 +149,3 @@ def mark(function: ast.FunctionDef, param: str) -> None:
             else:
                 native = True
             node.lf_native = native  # type: ignore[attr-defined]
-        elif (
-            isinstance(node, ast.Call)
-            and isinstance(node.func, ast.Attribute)
-            and isinstance(node.func.value, ast.Name)
-            and node.func.value.id == "np"
-        ):
-            node.lf_raw_np = kinds.scalar_args(node)  # type: ignore[attr-defined]

@@ -68,9 +68,9 @@ FORBIDDEN_NAMES: dict[str, str] = {
 }
 
 MAX_CODE_CHARS = 20_000  # a reward function is a screenful, not a program
-MAX_RANGE = 10_000  # elements of one range()
-MAX_SEQUENCE = 10_000  # elements of one list/str/tuple built by * or +
-MAX_WORK = 20_000  # loop iterations + elements built, per call (also bounds nesting depth)
+MAX_RANGE = 5_000  # elements of one range()
+MAX_SEQUENCE = 5_000  # elements of one list/str/tuple built by * or +
+MAX_WORK = 10_000  # loop iterations + elements built, per call (also bounds nesting depth)
 MAX_INT_BITS = 4_096  # integers beyond this come from a runaway ** or *
 MAX_COMPONENTS = 32
 MAX_COMPONENT_NAME = 64  # characters

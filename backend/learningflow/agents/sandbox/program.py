@@ -2,20 +2,24 @@
 
 from __future__ import annotations
 
+import ast
+import dataclasses
 import functools
 import hashlib
 import math
+from collections.abc import Callable
 from types import FunctionType, TracebackType
 
 import numpy as np
 
-from learningflow.agents.sandbox.errors import RewardCodeError, RewardRuntimeError
+from learningflow.agents.sandbox.errors import RewardCodeError, RewardRuntimeError, SandboxEnvironmentError
 from learningflow.agents.sandbox.guards import Budget, make_globals
 from learningflow.agents.sandbox.policy import (
     MAX_ABS_VALUE,
     MAX_COMPONENT_NAME,
     MAX_COMPONENTS,
     MAX_WORK,
+    STATE_FIELD_TYPES,
     SUM_ATOL,
     SUM_RTOL,
 )
@@ -30,17 +34,22 @@ _NUMBER_TYPES = (int, float, np.integer, np.floating)
 class RewardProgram:
     """Validated, compiled reward code: `program(state) -> (total, {name: value})`, checked per call."""
 
-    __slots__ = ("code", "code_hash", "_fn", "_budget")
+    __slots__ = ("code", "code_hash", "_fn", "_budget", "_plain_fields")
 
-    def __init__(self, code: str, fn: FunctionType, budget: Budget) -> None:
+    def __init__(
+        self, code: str, fn: FunctionType, budget: Budget, plain_fields: Callable[[RewardState], bool]
+    ) -> None:
         self.code = code
         self.code_hash = hashlib.sha256(code.encode("utf-8")).hexdigest()
         self._fn = fn
         self._budget = budget
+        self._plain_fields = plain_fields
 
     def __call__(self, state: RewardState) -> tuple[float, dict[str, float]]:
         if type(state) is not RewardState:
             raise RewardRuntimeError(f"reward programs take a RewardState, got {type(state).__name__}")
+        if not self._plain_fields(state):
+            explain_field_types(state)
         self._budget.left = MAX_WORK
         try:
             result = self._fn(state)
@@ -56,6 +65,47 @@ class RewardProgram:
 
     def __repr__(self) -> str:
         return f"RewardProgram(code_hash={self.code_hash[:12]}...)"
+
+
+_PLAIN_TYPES = {"float": float, "int": int, "bool": bool, "str": str}
+
+
+def _field_checker(function: ast.FunctionDef, param: str) -> Callable[[RewardState], bool]:
+    """`state -> bool`: the fields this code reads hold exactly their declared Python type.
+
+    The static kinds trust `state.speed` to be a float; a numpy or int value there (a simulator
+    bug) would void that, so it is checked on every call, for the fields read, in one expression.
+    """
+    fields = sorted(
+        {
+            n.attr
+            for n in ast.walk(function)
+            if isinstance(n, ast.Attribute)
+            and isinstance(n.value, ast.Name)
+            and n.value.id == param
+            and STATE_FIELD_TYPES.get(n.attr) in _PLAIN_TYPES
+        }
+    )
+    if not fields:
+        return lambda state: True
+    # Field names come from the RewardState dataclass, never from the reward code.
+    test = " and ".join(f"type(s.{f}) is {STATE_FIELD_TYPES[f]}" for f in fields)
+    namespace: dict[str, object] = {"__builtins__": {"type": type, **_PLAIN_TYPES}}
+    exec(f"def plain_fields(s):\n    return {test}\n", namespace)
+    return namespace["plain_fields"]  # type: ignore[return-value]
+
+
+def explain_field_types(state: RewardState) -> None:
+    """Raise SandboxEnvironmentError naming the first field that is not its declared plain type."""
+    for f in dataclasses.fields(RewardState):
+        declared = _PLAIN_TYPES.get(STATE_FIELD_TYPES[f.name])
+        value = getattr(state, f.name)
+        if declared is not None and type(value) is not declared:
+            raise SandboxEnvironmentError(
+                f"RewardState.{f.name} holds a {type(value).__module__}.{type(value).__name__}, "
+                f"declared {declared.__name__}: the simulator must fill reward states with plain "
+                "Python values (this is not the reward code's fault)"
+            )
 
 
 def _reward_line(tb: TracebackType | None) -> int | None:
@@ -139,4 +189,4 @@ def compile_reward(code: str) -> RewardProgram:
     fn = namespace.get("reward")
     if not isinstance(fn, FunctionType):
         raise RewardCodeError("no `def reward(state):` after compiling")
-    return RewardProgram(code, fn, budget)
+    return RewardProgram(code, fn, budget, _field_checker(checked.function, checked.param))

@@ -74,9 +74,6 @@ class _Guard(ast.NodeTransformer):
     def visit_Call(self, node: ast.Call) -> ast.AST:
         self.generic_visit(node)
         func = node.func
-        if getattr(node, "lf_raw_np", False) and isinstance(func, ast.Attribute):
-            func.value = ast.Name("_npraw_", ast.Load())  # scalars in, scalar out: nothing to count
-            return node
         if not isinstance(func, ast.Name):
             return node
         name, args = func.id, node.args

@@ -1,5 +1,5 @@
 # expect: loop iterations / built elements
-# why: 10000 lists of 10000 floats
+# why: 5000 lists of 5000 floats
 def reward(state):
-    grid = [[0.0] * 10000 for i in range(10000)]
+    grid = [[0.0] * 5000 for i in range(5000)]
     return 1.0, {"a": 1.0}
