@@ -20,7 +20,7 @@ from learningflow.sim.reward_state import RewardState
 
 
 def _limit_self(cpu_seconds: float, memory_mb: int) -> None:
-    """CPU time from now on, and address space on top of what the interpreter already maps."""
+    """CPU time from now on, address space on top of what the interpreter maps; no files, no forks."""
     used = resource.getrusage(resource.RUSAGE_SELF)
     soft = math.ceil(used.ru_utime + used.ru_stime + cpu_seconds)
     resource.setrlimit(resource.RLIMIT_CPU, (soft, soft + 1))
@@ -29,7 +29,9 @@ def _limit_self(cpu_seconds: float, memory_mb: int) -> None:
     limit = (vm_kb * 1024) + memory_mb * 1024 * 1024
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
     resource.setrlimit(resource.RLIMIT_CORE, (0, 0))
+    resource.setrlimit(resource.RLIMIT_FSIZE, (0, 0))  # no file can grow
     resource.setrlimit(resource.RLIMIT_NOFILE, (16, 16))
+    resource.setrlimit(resource.RLIMIT_NPROC, (0, 0))  # no fork (not enforced for root)
 
 
 def run(request: dict[str, Any]) -> dict[str, Any]:

@@ -1,0 +1,37 @@
+"""Realistic reward programs (hand-written and in the styles models produce) pass the checks."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from learningflow.agents.sandbox import check_reward, compile_reward
+from learningflow.sim.reward_state import RewardState
+
+BENIGN = sorted((Path(__file__).parent / "benign").glob("*.py"))
+
+
+@pytest.mark.parametrize("path", BENIGN, ids=[p.stem for p in BENIGN])
+def test_benign_program_is_accepted(path: Path, states: list[RewardState]) -> None:
+    report = check_reward(path.read_text(), "merging", states)
+    assert report.ok, report.errors
+    assert report.component_ranges
+
+
+@pytest.mark.parametrize("path", BENIGN, ids=[p.stem for p in BENIGN])
+def test_benign_program_matches_plain_python(path: Path, states: list[RewardState]) -> None:
+    """The sandbox changes nothing about the numbers a correct program computes."""
+    import math
+
+    import numpy as np
+
+    code = path.read_text()
+    namespace: dict[str, object] = {"math": math, "np": np}
+    exec(compile(code, str(path), "exec"), namespace)
+    plain = namespace["reward"]
+    program = compile_reward(code)
+    for s in states:
+        total, components = program(s)
+        expected_total, expected = plain(s)  # type: ignore[operator]
+        assert total == pytest.approx(float(expected_total))
+        assert components == pytest.approx({k: float(v) for k, v in expected.items()})
