@@ -1,0 +1,176 @@
+"""The run page in a real browser against a real worker: approval policy change, pause / resume at the stage
+boundary, live charts that miss nothing across a dropped connection, report exports, compare page."""
+
+from __future__ import annotations
+
+import re
+import time
+
+import pytest
+from playwright.sync_api import expect
+
+from tests.e2e.test_review_actions import new_run, open_run, shoot
+
+pytestmark = pytest.mark.browser
+
+
+def test_policy_change_then_pause_and_resume_at_stage_boundary(browser, sqlite_stack):
+    run_id = new_run(sqlite_stack, total_episodes=12, stage_episodes=4)
+    page, errors = open_run(browser, sqlite_stack, run_id)
+
+    # Switching the living run to fully automatic approves the pending proposal at once.
+    page.select_option("#approval-mode", "auto")
+    expect(page.locator("#run-state")).not_to_have_text("awaiting review", timeout=30_000)
+    expect(page.locator("#audit")).to_contain_text("policy → auto", timeout=30_000)
+    decisions = sqlite_stack.run(run_id)["decisions"]
+    assert decisions[0]["action"] == "approve" and decisions[0]["actor"] == "auto"
+
+    # Pause while the stage trains: it acts at the stage boundary, not mid-stage.
+    page.locator("#pause").click()
+    run = sqlite_stack.run(run_id)
+    if run["state"] != "paused":
+        expect(page.locator("#run-control")).to_contain_text("pause requested")
+    expect(page.locator("#run-state")).to_have_text("paused", timeout=180_000)
+    paused = sqlite_stack.run(run_id)
+    assert paused["episodes_done"] % 4 == 0 and paused["episodes_done"] < 12
+    time.sleep(3)
+    assert sqlite_stack.run(run_id)["episodes_done"] == paused["episodes_done"]  # nothing trains while paused
+    expect(page.locator("#resume")).to_be_enabled()
+    expect(page.locator("#pause")).to_be_disabled()
+    expect(page.locator("#budget-progress")).to_have_attribute("value", str(paused["episodes_done"]))
+    shoot(page, "run-paused.png")
+
+    page.locator("#resume").click()
+    expect(page.locator("#run-state")).not_to_have_text("paused", timeout=30_000)
+    expect(page.locator("#run-state")).to_have_text("done", timeout=240_000)
+    expect(page.locator("#episode-count")).to_have_text("12", timeout=30_000)
+    expect(page.locator("#budget-progress")).to_have_attribute("value", "12")
+    expect(page.locator("#audit")).to_contain_text("pause")
+    expect(page.locator("#audit")).to_contain_text("resume")
+    expect(page.locator("#pause")).to_be_disabled()
+    assert errors == []
+
+
+def test_manual_reward_auto_curriculum_policy(sqlite_stack):
+    run = (
+        sqlite_stack.http.post(
+            "/api/runs", json={"total_episodes": 4, "stage_episodes": 4, "approval_mode": "auto_curriculum"}
+        )
+        .raise_for_status()
+        .json()
+    )
+    state = sqlite_stack.wait_state(run["id"], "awaiting_review", "training", "done", timeout=120)
+    proposal = sqlite_stack.http.get(f"/api/runs/{run['id']}/proposals").json()[0]
+    reward_changed = proposal["reward_code"] != proposal["base_reward_code"]
+    # A changed reward waits for a person; an unchanged one (only the curriculum moves) goes on by itself.
+    assert (state["state"] == "awaiting_review") == reward_changed
+    bad = sqlite_stack.http.put(f"/api/runs/{run['id']}/approval-mode", json={"approval_mode": "sometimes"})
+    assert bad.status_code == 422 and "approval_mode" in bad.text
+    if reward_changed:
+        sqlite_stack.http.post(f"/api/proposals/{proposal['id']}/approve", json={}).raise_for_status()
+    sqlite_stack.wait_state(run["id"], "done", timeout=180)
+    ended = sqlite_stack.http.put(f"/api/runs/{run['id']}/approval-mode", json={"approval_mode": "auto"})
+    assert ended.status_code == 409 and "ended" in ended.json()["detail"]
+
+
+@pytest.fixture(scope="module")
+def trained_run(browser, sqlite_stack):
+    """A fully automatic run watched live, with the browser dropping off the network mid-training."""
+    run = (
+        sqlite_stack.http.post(
+            "/api/runs", json={"name": "live run", "total_episodes": 30, "stage_episodes": 10, "approval_mode": "auto"}
+        )
+        .raise_for_status()
+        .json()
+    )
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    page = context.new_page()
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/runs/{run['id']}")
+    expect(page.locator("#episode-count")).not_to_have_text("0", timeout=180_000)
+    seen = int(page.locator("#episode-count").inner_text())
+    context.set_offline(True)
+    expect(page.locator("#live-status")).to_have_text("offline", timeout=10_000)
+    # Training goes on while the browser is away ...
+    sqlite_stack.wait_for(
+        lambda: len(sqlite_stack.http.get(f"/api/runs/{run['id']}/episodes").json()) >= min(seen + 5, 30),
+        timeout=180,
+        what="episodes trained while the browser was offline",
+    )
+    frozen = int(page.locator("#episode-count").inner_text())
+    context.set_offline(False)
+    # ... and the page catches up from its last event id: every episode exactly once.
+    expect(page.locator("#run-state")).to_have_text("done", timeout=300_000)
+    expect(page.locator("#episode-count")).to_have_text("30", timeout=30_000)
+    expect(page.locator("#last-episode")).to_have_text("29")
+    xs = page.evaluate("document.getElementById('chart-return').data[0].x")
+    assert xs == list(range(30))
+    components = page.evaluate("document.getElementById('chart-components').data.map(t => t.name)")
+    assert "progress" in components
+    cells = page.evaluate("document.getElementById('chart-curriculum').data.map(t => t.x.length)")
+    assert sum(cells) >= 3
+    shoot(page, "run-page.png")
+    yield {"id": run["id"], "seen_before_offline": seen, "frozen": frozen, "errors": errors}
+    context.close()
+
+
+def test_live_charts_catch_up_after_the_connection_drops(trained_run):
+    assert trained_run["frozen"] < 30  # the page really missed episodes while offline
+    assert trained_run["errors"] == []
+
+
+def test_html_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, trained_run, tmp_path):
+    run_id = trained_run["id"]
+    html = sqlite_stack.http.get(f"/runs/{run_id}/report.html")
+    assert html.status_code == 200 and "attachment" in html.headers["content-disposition"]
+    report = tmp_path / "report.html"
+    report.write_bytes(html.content)
+    context = browser.new_context(offline=True)
+    page = context.new_page()
+    requests: list[str] = []
+    page.on("request", lambda r: requests.append(r.url))
+    page.goto(report.as_uri())
+    expect(page.locator("body")).to_have_attribute("data-charts-rendered", "true", timeout=30_000)
+    assert page.locator(".main-svg").count() >= 5
+    expect(page.locator("#chart-outcomes .legendtext", has_text="success")).to_be_visible()
+    assert all(u.startswith(("file:", "data:")) for u in requests)  # self-contained: nothing fetched
+    shoot(page, "report.png")
+    context.close()
+
+    pdf = sqlite_stack.http.get(f"/runs/{run_id}/report.pdf", timeout=120)
+    assert pdf.status_code == 200 and pdf.content.startswith(b"%PDF")
+    assert len(re.findall(rb"/Type\s*/Page(?!s)", pdf.content)) >= 2
+
+    md = sqlite_stack.http.get(f"/runs/{run_id}/report.md").text
+    assert md.startswith("# Run report: live run")
+    assert "## Audit trail" in md and "| auto | approve |" in md
+    data = sqlite_stack.http.get(f"/runs/{run_id}/report.json").json()
+    assert data["series"]["episodes"] == 30 and len(data["proposals"]) == 3
+    assert sum(data["series"]["count"]) == 30
+    assert data["reward_versions"][0]["code_hash"] == data["audit"][0]["code_hash"]
+
+
+def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run):
+    other = (
+        sqlite_stack.http.post(
+            "/api/runs", json={"name": "second run", "total_episodes": 4, "stage_episodes": 4, "approval_mode": "auto"}
+        )
+        .raise_for_status()
+        .json()
+    )
+    sqlite_stack.wait_state(other["id"], "done", timeout=180)
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/compare?runs={trained_run['id']}&runs={other['id']}")
+    expect(page.locator("body")).to_have_attribute("data-compare-rendered", "true", timeout=30_000)
+    expect(page.locator("#compare-success .legendtext")).to_have_count(2)
+    expect(page.locator("#compare-table tbody tr")).to_have_count(2)
+    expect(page.locator(f"#compare-table tr[data-run-id='{other['id']}'] .n")).to_have_text("4 ep.")
+    shoot(page, "compare.png")
+    bad = page.goto(f"{sqlite_stack.base_url}/compare?runs=999999")
+    assert bad.status == 404
+    assert errors == []
