@@ -140,3 +140,37 @@ def test_bad_config_lists_valid_values():
         MPCConfig(solver="osqp")
     with pytest.raises(ValidationError, match="Extra inputs are not permitted"):
         MPCConfig(horizon=10, hrizon=5)
+
+
+def test_jit_falls_back_silently_without_a_compiler(monkeypatch):
+    from learningflow.sim.mpc import solvers
+
+    monkeypatch.setattr(solvers, "compiler_available", lambda: False)
+    solver = solvers.MPCSolver(MPCConfig(jit=True))
+    assert solver.jit is False
+    ctl = MPCController(MPCConfig(), solver=solver)
+    ref = lane_reference(LANES[0], s0=0, r0=0, speed=20, heading=0, v_ref=20, waypoint_s=30,
+                         horizon=10, dt=0.1)
+    assert ctl.step(np.array([0.0, 0.0, 0.0, 20.0]), ref).ok
+
+
+def test_env_resolves_the_mpc_every_interval_of_a_policy_step():
+    """15 sub-steps per policy step, MPC interval 3 sub-steps: 5 solves, controls vary."""
+    from learningflow.sim.scenarios import make_unwrapped
+
+    env = make_unwrapped("overtaking", cell="empty/normal")
+    env.reset(seed=0)
+    applied = []
+    act = env.vehicle.act
+
+    def spy(action=None):
+        act(action)
+        applied.append(dict(env.vehicle.action))
+
+    env.vehicle.act = spy
+    before = env.controller.stats.solves
+    env.step([0, 4, 2])  # change lane right at full speed
+    assert env.controller.stats.solves - before == 15 // env.cfg.mpc_substeps
+    steer = [a["steering"] for a in applied]
+    assert len(steer) == 15 and len(set(steer)) == 15 // env.cfg.mpc_substeps
+    assert steer[0] == steer[1] == steer[2]  # held over one MPC interval (zero-order hold)
