@@ -8,17 +8,20 @@ from __future__ import annotations
 
 import difflib
 import hashlib
+import traceback
 from dataclasses import asdict
 from pathlib import Path
 from typing import Protocol
 
 from sqlalchemy import update
+from sqlalchemy.exc import OperationalError
 from sqlmodel import Session, col, delete, select
 
-from learningflow import events
+from learningflow import events, leases
 from learningflow.agents.memory import Analysis, Memory, ReviewerNote, RewardVersion, summarize_stage
 from learningflow.agents.ranking import ShortEvaluation
 from learningflow.agents.registry import get_team
+from learningflow.agents.sandbox.errors import RewardCodeError, RewardRuntimeError
 from learningflow.agents.team import PlanningContext, PlanningPaused, plan_proposal
 from learningflow.rl.curriculum import eps_at
 from learningflow.rl.presets import fixed_draft, get_preset, stage_kwargs
@@ -460,7 +463,7 @@ def approve(
                 diff=unified_diff(proposal.reward_code, final, "proposed", "final"),
             )
         )
-        stage = Stage(run_id=run.id, index=run.stages_done, proposal_id=proposal.id)
+        stage = Stage(run_id=run.id, index=run.stages_done, proposal_id=proposal.id, heartbeat_at=utcnow())
         session.add(stage)
         run.active_reward_code = final
         run.active_cell = proposal.curriculum_cell
@@ -503,14 +506,39 @@ def _episode_sink(run_id: int, stage_index: int):
     return write
 
 
+def _reward_failed(run_id: int, stage_id: int, exc: Exception, code: str) -> None:
+    """The approved reward broke during training: drop the stage, and put its proposal back for review
+    with the traceback (one transaction), so a person can fix the code or reject it; nothing else is lost."""
+    trace = "".join(traceback.format_exception(exc))[-4000:]
+    with session_scope() as session:
+        run, stage = get_run(session, run_id), session.get(Stage, stage_id)
+        failed = session.get(Proposal, stage.proposal_id)
+        session.exec(delete(Episode).where(Episode.run_id == run_id, Episode.stage_index == stage.index))
+        message = f"stage {stage.index} stopped: the reward program failed during training: {exc}"
+        retry = Proposal(
+            **failed.model_dump(exclude={"id", "status", "error", "created_at", "reward_code"}),
+            reward_code=code or failed.reward_code,  # the code that ran (a reviewer's edit included)
+            status=ProposalStatus.pending,
+            error=f"{message}\n\n{trace}",
+        )
+        failed.status, failed.error = ProposalStatus.failed, f"{message}\n\n{trace}"
+        session.add_all([failed, retry])
+        session.delete(stage)
+        session.flush()
+        events.record(session, run_id, "proposal", {"proposal_id": retry.id, "status": retry.status})
+        _set_state(session, run, RunState.awaiting_review, error=f"{message}\n\n{trace}")
+    events.announce(run_id)
+
+
 def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
     """Train one approved stage; idempotent: a rerun replaces a half-written stage, a done one is skipped."""
     settings = get_settings()
     with session_scope() as session:
         run = get_run(session, run_id)
         stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == stage_index)).first()
-        if stage is None or stage.state == "done":
-            return
+        if stage is None or run.state != RunState.training or not leases.claim_stage(session, stage.id):
+            return  # done, held by a live worker, or the run moved on: a duplicate message does nothing
+        session.refresh(stage)
         proposal = session.get(Proposal, stage.proposal_id)
         decision = session.exec(
             select(Decision).where(Decision.proposal_id == proposal.id, Decision.action != "reject")
@@ -535,7 +563,14 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
             ),
         )
     try:
-        result = train_stage(spec, _episode_sink(run_id, stage_index))
+        with leases.Heartbeat(stage.id):
+            result = train_stage(spec, _episode_sink(run_id, stage_index))
+    except (RewardRuntimeError, RewardCodeError) as exc:
+        _reward_failed(run_id, stage.id, exc, spec.reward_code)
+        return
+    except OperationalError:  # the database went away: not the stage's fault; the task retries with backoff
+        leases.release(stage.id)
+        raise
     except Exception as exc:
         with session_scope() as session:
             run, stage = get_run(session, run_id), session.get(Stage, stage.id)

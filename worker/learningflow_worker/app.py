@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from celery import Celery
+from celery.signals import worker_ready
 from learningflow.settings import Settings, get_settings
 
 
@@ -43,3 +44,13 @@ def make_celery(settings: Settings | None = None) -> Celery:
 
 
 celery_app = make_celery()
+
+
+@worker_ready.connect
+def _start_recovery_sweep(**_kwargs) -> None:
+    """Requeue stages whose worker died (SIGKILL, lost machine) now and every half lease."""
+    from learningflow.leases import Sweeper
+
+    from learningflow_worker.dispatch import CeleryDispatcher
+
+    Sweeper(CeleryDispatcher()).start()

@@ -82,6 +82,8 @@ class Stage(SQLModel, table=True):
     started_at: datetime | None = None
     finished_at: datetime | None = None
     error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    heartbeat_at: datetime | None = None  # renewed while a worker holds the stage; stale = the worker is gone
+    attempts: int = 0  # how many times a worker claimed it (>1 after a lost worker)
 
 
 class Proposal(SQLModel, table=True):

@@ -1,0 +1,154 @@
+"""Stage leases: a worker claims a stage, renews a heartbeat while it trains, and a sweep finds work
+whose worker is gone (SIGKILL, lost machine) and queues it again.
+
+Brokers alone cannot do this: the filesystem transport forgets a consumed message, and Redis gives an
+un-acked one back only after its visibility timeout (hours). A claim is a compare-and-set, so a
+duplicate message never trains the same stage twice at once.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+from datetime import timedelta
+
+from pydantic import Field
+from pydantic_settings import BaseSettings, SettingsConfigDict
+from sqlalchemy import and_, or_, update
+from sqlmodel import Session, col, select
+
+from learningflow.store.db import session_scope
+from learningflow.store.models import Run, RunState, Stage, utcnow
+
+log = logging.getLogger(__name__)
+
+
+class LeaseSettings(BaseSettings):
+    """How long a silent worker keeps its stage (LEARNINGFLOW_STAGE_LEASE_S) and planning round."""
+
+    model_config = SettingsConfigDict(env_prefix="LEARNINGFLOW_", extra="ignore")
+
+    stage_lease_s: float = Field(default=60.0, gt=0)  # s without a heartbeat before a stage is rerun
+    plan_lease_s: float = Field(default=900.0, gt=0)  # s a run may sit in planning before it is re-queued
+
+
+def lease_settings() -> LeaseSettings:
+    return LeaseSettings()
+
+
+def claim_stage(session: Session, stage_id: int) -> bool:
+    """Take a queued stage, or a running one whose heartbeat is stale; False if someone holds it."""
+    now = utcnow()
+    stale = now - timedelta(seconds=lease_settings().stage_lease_s)
+    claimed = session.exec(
+        update(Stage)
+        .where(
+            col(Stage.id) == stage_id,
+            or_(
+                col(Stage.state) == "queued",
+                and_(
+                    col(Stage.state) == "running",
+                    or_(col(Stage.heartbeat_at).is_(None), col(Stage.heartbeat_at) < stale),
+                ),
+            ),
+        )
+        .values(state="running", heartbeat_at=now, attempts=col(Stage.attempts) + 1)
+    )
+    return claimed.rowcount == 1
+
+
+def release(stage_id: int) -> None:
+    """Give a stage up at once (its heartbeat cleared) so a retry can claim it; best effort."""
+    try:
+        with session_scope() as session:
+            session.exec(update(Stage).where(col(Stage.id) == stage_id).values(heartbeat_at=None))
+    except Exception as exc:  # still unreachable: the lease simply runs out
+        log.warning("could not release stage %s: %s", stage_id, exc)
+
+
+class Heartbeat:
+    """Renew a stage's heartbeat from a background thread while the block runs."""
+
+    def __init__(self, stage_id: int, interval_s: float | None = None):
+        self.stage_id = stage_id
+        self.interval_s = interval_s or lease_settings().stage_lease_s / 4
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._beat, name=f"heartbeat-stage-{stage_id}", daemon=True)
+
+    def _beat(self) -> None:
+        while not self._stop.wait(self.interval_s):
+            try:
+                with session_scope() as session:
+                    session.exec(update(Stage).where(col(Stage.id) == self.stage_id).values(heartbeat_at=utcnow()))
+            except Exception as exc:  # database briefly away: try again next beat
+                log.warning("heartbeat of stage %s failed: %s", self.stage_id, exc)
+
+    def __enter__(self) -> Heartbeat:
+        self._thread.start()
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
+
+
+def recover_stalled(dispatcher) -> list[tuple[str, int, int]]:
+    """Queue again every stage whose worker went silent and every run stuck in planning; returns what."""
+    settings = lease_settings()
+    now = utcnow()
+    stage_stale = now - timedelta(seconds=settings.stage_lease_s)
+    plan_stale = now - timedelta(seconds=settings.plan_lease_s)
+    with session_scope() as session:
+        stages = session.exec(
+            select(Stage.run_id, Stage.index)
+            .join(Run, col(Run.id) == col(Stage.run_id))
+            .where(
+                col(Run.state) == RunState.training,
+                or_(  # a lost train message is rare (queued); a lost worker is not (running)
+                    and_(col(Stage.state) == "queued", col(Stage.heartbeat_at) < plan_stale),
+                    and_(
+                        col(Stage.state) == "running",
+                        or_(col(Stage.heartbeat_at).is_(None), col(Stage.heartbeat_at) < stage_stale),
+                    ),
+                ),
+            )
+        ).all()
+        planning = session.exec(
+            select(Run.id).where(col(Run.state) == RunState.planning, col(Run.updated_at) < plan_stale)
+        ).all()
+    redone = []
+    for run_id, index in stages:
+        log.warning("stage %s of run %s has no live worker; queueing it again", index, run_id)
+        dispatcher.train(run_id, index)
+        redone.append(("train", run_id, index))
+    for run_id in planning:
+        log.warning("run %s has been planning since before %s; queueing a planning round", run_id, plan_stale)
+        dispatcher.plan(run_id)
+        redone.append(("plan", run_id, -1))
+    return redone
+
+
+class Sweeper:
+    """Run `recover_stalled` now and then every half lease, in a daemon thread of the worker."""
+
+    def __init__(self, dispatcher, interval_s: float | None = None):
+        self.dispatcher = dispatcher
+        self.interval_s = interval_s or lease_settings().stage_lease_s / 2
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._loop, name="stage-sweeper", daemon=True)
+
+    def _loop(self) -> None:
+        while True:
+            try:
+                recover_stalled(self.dispatcher)
+            except Exception as exc:  # database or broker briefly away: the next sweep tries again
+                log.warning("recovery sweep failed: %s", exc)
+            if self._stop.wait(self.interval_s):
+                return
+
+    def start(self) -> Sweeper:
+        self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        self._stop.set()
