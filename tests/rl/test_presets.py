@@ -58,10 +58,11 @@ class Inline:
     [
         ("vanilla", "ppo", 2),
         ("autoreward_iter0", "dqn", 2),
-        pytest.param("learningflow_no_analysis", "a2c", 1, marks=pytest.mark.slow),
+        ("learningflow_no_analysis", "a2c", 1),
     ],
 )
-def test_preset_run_end_to_end(data_dir, method, algorithm, episodes):
+def test_preset_run_end_to_end(data_dir, monkeypatch, method, algorithm, episodes):
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
     from learningflow import workflow
     from learningflow.schemas import RunCreate
     from learningflow.sim.scenarios import default_reward_code

@@ -12,6 +12,7 @@ app = typer.Typer(help="Benchmarks: print a table; with --json the last line is 
 BENCHMARKS = {
     "sim": "learningflow.cli.bench_sim",
     "sandbox": "learningflow.cli.bench_sandbox",
+    "train": "learningflow.cli.bench_train",
 }
 
 

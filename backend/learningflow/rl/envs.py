@@ -15,7 +15,12 @@ from learningflow.sim.curriculum import CurriculumCell
 
 
 def default_n_envs() -> int:
-    """One environment process per core available to this process."""
+    """One environment process per core available to this process; LEARNINGFLOW_N_ENVS overrides it."""
+    override = os.environ.get("LEARNINGFLOW_N_ENVS", "").strip()
+    if override:
+        if not override.isdigit() or int(override) < 1:
+            raise ValueError(f"LEARNINGFLOW_N_ENVS must be a positive integer, got {override!r}")
+        return int(override)
     return max(1, len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count() or 1)
 
 

@@ -211,3 +211,16 @@ class ApiToken(SQLModel, table=True):
     created_at: datetime = Field(default_factory=utcnow)
     last_used_at: datetime | None = None
     revoked: bool = False
+
+
+class Evaluation(SQLModel, table=True):
+    """One S/C/TO evaluation matrix of a checkpoint (cells: scenario, density, outcome counts)."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    checkpoint: str = Field(sa_column=Column(Text, nullable=False))
+    algorithm: str = Field(max_length=10)
+    episodes_per_cell: int
+    cells: list = Field(default_factory=list, sa_column=Column(JSON, nullable=False))
+    seconds: float = 0.0
+    created_at: datetime = Field(default_factory=utcnow)

@@ -1,0 +1,116 @@
+"""`learningflow eval CHECKPOINT`: the S/C/TO matrix of a policy, printed as in the paper's Table I."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.table import Table
+
+from learningflow.rl.checkpoint import CheckpointError
+from learningflow.rl.evaluation import EvalMatrix, evaluate_matrix
+from learningflow.sim.curriculum import DENSITIES
+from learningflow.sim.scenarios import SCENARIOS
+
+_SCENARIO_HELP = f"Scenario(s) to test; repeat the option. Default: all ({', '.join(SCENARIOS)})."
+_DENSITY_HELP = f"Densities to test; repeat the option. Default: all ({', '.join(DENSITIES)})."
+_CONTROLLER_HELP = "Low-level controller: mpc (the paper's) or highway (highway-env's, fast; for smoke checks)."
+_DENSITY_TITLES = {"empty": "Empty", "low": "Low Density", "medium": "Medium Density", "high": "High Density"}
+
+
+def matrix_table(matrix: EvalMatrix, title: str = "") -> Table:
+    """Rows = scenarios, columns = S/C/TO (%) per density, as in the paper."""
+    densities = [d for d in DENSITIES if any(c.density == d for c in matrix.cells)]
+    table = Table(title=title or f"{matrix.algorithm.upper()} policy, {matrix.episodes_per_cell} episodes per cell")
+    table.add_column("Scenario")
+    for d in densities:
+        for outcome in ("S", "C", "TO"):
+            table.add_column(
+                f"{_DENSITY_TITLES[d]}\n{outcome}(%)" if outcome == "S" else f"\n{outcome}(%)", justify="right"
+            )
+    for scenario in dict.fromkeys(c.scenario for c in matrix.cells):
+        row = [scenario.capitalize()]
+        for d in densities:
+            cell = matrix.cell(scenario, d)
+            row += [f"{cell.percent(o):.0f}" for o in ("success", "collision", "timeout")]
+        table.add_row(*row)
+    return table
+
+
+def _check_run(run_id: int) -> None:
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Run
+
+    with session_scope() as session:
+        if session.get(Run, run_id) is None:
+            raise typer.BadParameter(f"run {run_id} does not exist", param_hint="--run-id")
+
+
+def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:
+    """Keep the matrix with its run (table `evaluation`); returns its id."""
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Evaluation, Run
+
+    with session_scope() as session:
+        if session.get(Run, run_id) is None:
+            raise typer.BadParameter(f"run {run_id} does not exist", param_hint="--run-id")
+        row = Evaluation(
+            run_id=run_id,
+            checkpoint=matrix.checkpoint,
+            algorithm=matrix.algorithm,
+            episodes_per_cell=matrix.episodes_per_cell,
+            cells=matrix.to_dict()["cells"],
+            seconds=matrix.seconds,
+        )
+        session.add(row)
+        session.flush()
+        return int(row.id)
+
+
+def evaluate(
+    checkpoint: Annotated[
+        Path, typer.Argument(help="Checkpoint file written by a stage (DATA_DIR/checkpoints/runN/stageK.zip).")
+    ],
+    episodes: Annotated[
+        int, typer.Option("--episodes", "-n", min=1, help="Episodes per cell (the paper uses 100).")
+    ] = 100,
+    scenario: Annotated[list[str] | None, typer.Option("--scenario", "-s", help=_SCENARIO_HELP)] = None,
+    density: Annotated[list[str] | None, typer.Option("--density", "-d", help=_DENSITY_HELP)] = None,
+    processes: Annotated[int, typer.Option(min=0, help="Cells evaluated in parallel processes (0: one per cell).")] = 0,
+    run_id: Annotated[int | None, typer.Option(help="Store the matrix with this run (table `evaluation`).")] = None,
+    controller: Annotated[str, typer.Option(help=_CONTROLLER_HELP)] = "mpc",
+    json_output: Annotated[bool, typer.Option("--json", help="Print the matrix as JSON on the last line.")] = False,
+) -> None:
+    """Run the S/C/TO matrix: each scenario x density, motion mode random, deterministic policy, fixed seeds."""
+    if controller not in ("mpc", "highway"):
+        raise typer.BadParameter("use mpc or highway", param_hint="--controller")
+    if run_id is not None:
+        _check_run(run_id)  # before the work, not after
+    try:
+        matrix = evaluate_matrix(
+            checkpoint,
+            scenarios=list(scenario or SCENARIOS),
+            densities=list(density or DENSITIES),
+            episodes=episodes,
+            processes=processes or None,
+            env_config={"low_level": controller} if controller != "mpc" else None,
+        )
+    except CheckpointError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    except ValueError as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(2) from None
+    console = Console()
+    console.print(matrix_table(matrix))
+    console.print(
+        f"{sum(c.episodes for c in matrix.cells)} episodes in {matrix.seconds:.1f} s "
+        f"({matrix.episodes_per_second:.2f} episodes/s)"
+    )
+    if run_id is not None:
+        console.print(f"stored as evaluation {store_evaluation(run_id, matrix)} of run {run_id}")
+    if json_output:
+        print(json.dumps(matrix.to_dict()))

@@ -1,0 +1,175 @@
+"""`learningflow train`: one whole run headless (auto-approved), with a progress bar and a summary.
+
+The run goes through the same workflow as in the dashboard and is stored in the same database,
+so it can be opened in the UI afterwards; the follow-up work runs in this process.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections import Counter, deque
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from learningflow.rl.presets import METHODS
+from learningflow.rl.settings import ALGORITHMS
+from learningflow.sim.scenarios import SCENARIOS
+
+
+class LocalDispatcher:
+    """The workflow's Dispatcher in this process: follow-up tasks run one after another, in order."""
+
+    def __init__(self) -> None:
+        self.tasks: deque[tuple] = deque()
+
+    def plan(self, run_id: int) -> None:
+        self.tasks.append(("plan", run_id))
+
+    def train(self, run_id: int, stage_index: int) -> None:
+        self.tasks.append(("train", run_id, stage_index))
+
+    def drain(self) -> None:
+        from learningflow import workflow
+
+        while self.tasks:
+            kind, *args = self.tasks.popleft()
+            if kind == "plan":
+                workflow.plan(*args, self)
+            else:
+                workflow.run_stage(*args, self)
+
+
+def outcome_rates(outcomes: list[str]) -> dict[str, float]:
+    n = max(len(outcomes), 1)
+    counts = Counter(outcomes)
+    return {o: 100.0 * counts[o] / n for o in ("success", "collision", "timeout")}
+
+
+def _sct(rates: dict[str, float]) -> str:
+    return f"S {rates['success']:.0f}% C {rates['collision']:.0f}% TO {rates['timeout']:.0f}%"
+
+
+def _outcomes(run_id: int, window: int | None = None) -> list[str]:
+    from sqlmodel import col, select
+
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Episode
+
+    with session_scope() as session:
+        query = select(Episode.outcome).where(Episode.run_id == run_id).order_by(col(Episode.index).desc())
+        return list(session.exec(query.limit(window) if window else query).all())
+
+
+def train(
+    scenario: str = typer.Option("merging", help=f"Scenario: {', '.join(SCENARIOS)}."),
+    method: str = typer.Option(
+        "learningflow",
+        help="Method preset: vanilla (manual reward, target task mix, no agents), learningflow, "
+        "learningflow_no_analysis, autoreward_iter0 / autoreward_iter5 (reward revised only between whole trainings).",
+    ),
+    algorithm: str = typer.Option("ppo", help=f"Learner: {', '.join(ALGORITHMS)} (DQN on Discrete(75), SAC relaxed)."),
+    episodes: int = typer.Option(1000, "--episodes", "-n", min=1, help="Total training episodes of the run."),
+    stage_episodes: int = typer.Option(
+        100, min=1, help="Episodes per stage (the paper revises the curriculum every N_C=100 episodes)."
+    ),
+    seed: int = typer.Option(0, min=0, help="Run seed (stage i trains with seed + 1000 i)."),
+    team: str = typer.Option("offline", help="Agent team: offline (rule-based, no LLM), openai, replay."),
+    name: str = typer.Option("", help="Run name shown in the dashboard."),
+    window: int = typer.Option(100, min=1, help="Episodes in the S/C/TO window of the progress bar."),
+) -> None:
+    """Train one run headless (every proposal auto-approved) and print a summary; the run is stored as in the UI."""
+    from pydantic import ValidationError
+
+    from learningflow import workflow
+    from learningflow.cli.embedded import migrate
+    from learningflow.schemas import RunCreate
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Checkpoint, Run
+
+    if method not in METHODS:
+        raise typer.BadParameter(f"unknown method {method!r}; valid: {', '.join(METHODS)}", param_hint="--method")
+    try:
+        data = RunCreate(
+            name=name or f"{scenario} {method} {algorithm} (cli)",
+            scenario=scenario,
+            method=method,
+            algorithm=algorithm,
+            total_episodes=episodes,
+            stage_episodes=min(stage_episodes, episodes),
+            approval_mode="auto",
+            agent_team=team,
+            seed=seed,
+        )
+    except ValidationError as exc:
+        msgs = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'run'}: {e['msg']}" for e in exc.errors())
+        typer.echo(f"error: {msgs}", err=True)
+        raise typer.Exit(2) from None
+    migrate()
+    dispatcher = LocalDispatcher()
+    run_id = workflow.create_run(data, dispatcher).id
+    failure: list[BaseException] = []
+
+    def work() -> None:
+        try:
+            dispatcher.drain()
+        except BaseException as exc:  # reported below; the run row holds the state and error
+            failure.append(exc)
+
+    console = Console()
+    started = time.monotonic()
+    worker = threading.Thread(target=work, name=f"run{run_id}", daemon=True)
+    worker.start()
+    columns = (
+        TextColumn("[bold]run {task.fields[run]}[/] {task.description}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("episodes  last {task.fields[window]}: {task.fields[sct]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console, transient=False) as progress:
+        task = progress.add_task(f"{scenario}/{method}/{algorithm}", total=episodes, run=run_id, window=window, sct="-")
+        while worker.is_alive():
+            worker.join(0.5)
+            recent = _outcomes(run_id, window)
+            with session_scope() as session:
+                done = session.get(Run, run_id).episodes_done
+            progress.update(
+                task,
+                completed=max(done, len(recent)) if recent else done,
+                sct=_sct(outcome_rates(recent)) if recent else "-",
+            )
+    with session_scope() as session:
+        run = session.get(Run, run_id)
+        from sqlmodel import col, select
+
+        last = session.exec(
+            select(Checkpoint).where(Checkpoint.run_id == run_id).order_by(col(Checkpoint.stage_index).desc())
+        ).first()
+        summary = {
+            "state": run.state,
+            "episodes": run.episodes_done,
+            "stages": run.stages_done,
+            "timesteps": run.timesteps_done,
+            "error": run.error,
+            "checkpoint": last.path if last else "",
+        }
+    everything, recent = _outcomes(run_id), _outcomes(run_id, window)
+    console.print(
+        f"run {run_id} {summary['state']}: {summary['episodes']} episodes in {summary['stages']} stages, "
+        f"{summary['timesteps']} timesteps, {time.monotonic() - started:.0f} s"
+    )
+    console.print(f"  all episodes:    {_sct(outcome_rates(everything))}")
+    console.print(f"  last {len(recent):>4}:       {_sct(outcome_rates(recent))}")
+    if summary["checkpoint"]:
+        console.print(
+            f"  final checkpoint: {summary['checkpoint']}  (evaluate: learningflow eval PATH --run-id {run_id})"
+        )
+    if failure or summary["state"] != "done":
+        reason = summary["error"] or (f"{type(failure[0]).__name__}: {failure[0]}" if failure else "not finished")
+        console.print(f"[red]run {run_id} ended {summary['state']}: {reason}[/]")
+        raise typer.Exit(1)

@@ -1,0 +1,117 @@
+"""The S/C/TO evaluation matrix: every scenario x density (motion random), deterministic policy.
+
+Each cell runs in its own process; episode i of cell k resets with seed EVAL_SEED_BASE + k*100000 + i
+far above every training seed (run seed + 1000 * stage < 2**31 + 10**6).
+"""
+
+from __future__ import annotations
+
+import io
+import multiprocessing
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from learningflow.rl.actions import ACTION_WRAPPERS
+from learningflow.rl.checkpoint import read_checkpoint
+from learningflow.sim.curriculum import DENSITIES, CurriculumCell
+from learningflow.sim.scenarios import SCENARIOS, get_scenario
+
+EVAL_SEED_BASE = 3_000_000_000
+OUTCOMES = ("success", "collision", "timeout")
+
+
+@dataclass
+class CellResult:
+    scenario: str
+    density: str
+    episodes: int
+    success: int
+    collision: int
+    timeout: int
+    seconds: float
+
+    def percent(self, outcome: str) -> float:
+        return 100.0 * getattr(self, outcome) / self.episodes
+
+
+@dataclass
+class EvalMatrix:
+    checkpoint: str
+    algorithm: str
+    episodes_per_cell: int
+    cells: list[CellResult] = field(default_factory=list)
+    seconds: float = 0.0
+
+    def cell(self, scenario: str, density: str) -> CellResult:
+        return next(c for c in self.cells if c.scenario == scenario and c.density == density)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @property
+    def episodes_per_second(self) -> float:
+        return sum(c.episodes for c in self.cells) / self.seconds if self.seconds else 0.0
+
+
+def cell_seed(scenario: str, density: str) -> int:
+    """First reset seed of a cell: fixed per (scenario, density), the same for every checkpoint."""
+    k = list(SCENARIOS).index(scenario) * len(DENSITIES) + DENSITIES.index(density)
+    return EVAL_SEED_BASE + k * 100_000
+
+
+def evaluate_cell(
+    checkpoint: str, scenario: str, density: str, episodes: int, seed: int, env_config: dict | None = None
+) -> CellResult:
+    """Run `episodes` deterministic-policy episodes of one cell and count the outcomes."""
+    import torch
+
+    from learningflow.rl.algorithms import ALGO_CLASSES
+    from learningflow.sim.scenarios import make_env
+
+    torch.set_num_threads(1)
+    start = time.monotonic()
+    ckpt = read_checkpoint(Path(checkpoint))
+    model = ALGO_CLASSES[ckpt.state.algorithm].load(io.BytesIO(ckpt.model), device="cpu")
+    env = make_env(scenario, cell=CurriculumCell(density=density, motion="random"), config=env_config)
+    wrapper = ACTION_WRAPPERS[ckpt.state.algorithm]
+    env = wrapper(env) if wrapper else env
+    counts = dict.fromkeys(OUTCOMES, 0)
+    for i in range(episodes):
+        obs, _ = env.reset(seed=seed + i)
+        while True:
+            action, _ = model.predict(obs, deterministic=True)
+            obs, _, terminated, truncated, info = env.step(action)
+            if terminated or truncated:
+                counts[info.get("outcome", "timeout")] += 1
+                break
+    env.close()
+    return CellResult(scenario, density, episodes, **counts, seconds=time.monotonic() - start)
+
+
+def evaluate_matrix(
+    checkpoint: Path,
+    scenarios: list[str],
+    densities: list[str] | None = None,
+    episodes: int = 100,
+    processes: int | None = None,
+    env_config: dict | None = None,
+) -> EvalMatrix:
+    """Every scenario x density cell, one process each (up to `processes` at a time)."""
+    if episodes < 1:
+        raise ValueError(f"episodes per cell must be at least 1, got {episodes}")
+    ckpt = read_checkpoint(Path(checkpoint))  # a bad file fails here, before any process starts
+    densities = list(densities or DENSITIES)
+    jobs = [(s, d) for s in scenarios for d in densities]
+    for s, d in jobs:
+        get_scenario(s)
+        CurriculumCell(density=d, motion="random")  # unknown names fail with the valid ones
+    start = time.monotonic()
+    ctx = multiprocessing.get_context("forkserver")
+    with ProcessPoolExecutor(max_workers=min(processes or len(jobs), len(jobs)), mp_context=ctx) as pool:
+        futures = [
+            pool.submit(evaluate_cell, str(checkpoint), s, d, episodes, cell_seed(s, d), env_config) for s, d in jobs
+        ]
+        cells = [f.result() for f in futures]
+    return EvalMatrix(str(checkpoint), ckpt.state.algorithm, episodes, cells, time.monotonic() - start)

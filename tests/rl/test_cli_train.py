@@ -1,0 +1,60 @@
+"""`learningflow train` headless: a tiny vanilla run to the end, progress + summary, clear errors."""
+
+from __future__ import annotations
+
+from learningflow.cli.main import app
+from sqlmodel import select
+from typer.testing import CliRunner
+
+
+def flat(text: str) -> str:
+    """Output without rich's box drawing and line wrapping."""
+    return " ".join(text.replace("│", " ").split())
+
+
+def test_train_vanilla_headless(data_dir, monkeypatch):
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")  # one env in-process: no child start-up in a tiny test
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Checkpoint, Episode, Run
+
+    result = CliRunner().invoke(
+        app, ["train", "--scenario", "overtaking", "--method", "vanilla", "--episodes", "2", "--stage-episodes", "1"]
+    )
+    assert result.exit_code == 0, result.output
+    assert "episodes" in result.output and "ETA" in result.output
+    assert "run 1 done: 2 episodes in 2 stages" in result.output
+    assert "all episodes:" in result.output and "S " in result.output
+    with session_scope() as s:
+        run = s.get(Run, 1)
+        assert (run.method, run.state, run.approval_mode) == ("vanilla", "done", "auto")
+        assert len(s.exec(select(Episode)).all()) == 2
+        last = s.exec(select(Checkpoint).where(Checkpoint.stage_index == 1)).one()
+        assert f"final checkpoint: {last.path}" in result.output.replace("\n", "")
+
+
+def test_train_bad_options_are_clear(data_dir):
+    runner = CliRunner()
+    bad_method = runner.invoke(app, ["train", "--method", "eureka", "--episodes", "1"])
+    assert bad_method.exit_code == 2 and "valid: vanilla, learningflow" in flat(bad_method.output)
+    bad_budget = runner.invoke(
+        app, ["train", "--method", "autoreward_iter5", "--episodes", "3", "--stage-episodes", "1"]
+    )
+    assert bad_budget.exit_code == 2 and "needs at least 6 stages" in flat(bad_budget.output)
+    bad_scenario = runner.invoke(app, ["train", "--scenario", "highway", "--episodes", "1"])
+    assert bad_scenario.exit_code == 2 and "valid scenarios: merging, overtaking" in flat(bad_scenario.output)
+
+
+def test_help_explains_every_option():
+    out = CliRunner().invoke(app, ["train", "--help"], env={"COLUMNS": "200"}).output
+    for option in (
+        "--scenario",
+        "--method",
+        "--algorithm",
+        "--episodes",
+        "--stage-episodes",
+        "--seed",
+        "--team",
+        "--window",
+    ):
+        assert option in out
+    assert "autoreward_iter5" in out and "N_C=100" in out

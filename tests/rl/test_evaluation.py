@@ -1,0 +1,99 @@
+"""S/C/TO matrix: counts add up per cell, deterministic, seeds apart from training, CLI table and storage."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from learningflow.rl.evaluation import EVAL_SEED_BASE, cell_seed, evaluate_cell, evaluate_matrix
+from learningflow.rl.trainer import train_stage
+from typer.testing import CliRunner
+
+from tests.rl.helpers import FAST_ENV, spec
+
+
+@pytest.fixture(scope="module")
+def checkpoint(tmp_path_factory):
+    out = tmp_path_factory.mktemp("eval") / "stage0.zip"
+    return train_stage(spec(out, episodes=2), lambda b: None).checkpoint
+
+
+def test_counts_add_up_to_100_percent_per_cell(checkpoint):
+    matrix = evaluate_matrix(checkpoint, ["overtaking", "merging"], ["empty", "low"], episodes=3, env_config=FAST_ENV)
+    assert [(c.scenario, c.density) for c in matrix.cells] == [
+        ("overtaking", "empty"),
+        ("overtaking", "low"),
+        ("merging", "empty"),
+        ("merging", "low"),
+    ]
+    for c in matrix.cells:
+        assert c.success + c.collision + c.timeout == c.episodes == 3
+        assert sum(c.percent(o) for o in ("success", "collision", "timeout")) == pytest.approx(100.0)
+    assert matrix.episodes_per_second > 0
+
+
+def test_deterministic_and_seeded_apart_from_training(checkpoint):
+    a = evaluate_cell(str(checkpoint), "overtaking", "high", 2, cell_seed("overtaking", "high"), FAST_ENV)
+    b = evaluate_cell(str(checkpoint), "overtaking", "high", 2, cell_seed("overtaking", "high"), FAST_ENV)
+    assert (a.success, a.collision, a.timeout) == (b.success, b.collision, b.timeout)
+    seeds = {cell_seed(s, d) for s in ("merging", "overtaking") for d in ("empty", "low", "medium", "high")}
+    assert len(seeds) == 8 and min(seeds) >= EVAL_SEED_BASE > 2**31 + 10**6
+
+
+def test_unknown_density_is_a_clear_error(checkpoint):
+    with pytest.raises(ValueError, match="density"):
+        evaluate_matrix(checkpoint, ["merging"], ["crowded"], episodes=1, env_config=FAST_ENV)
+
+
+def test_cli_prints_paper_table_and_stores_it_with_the_run(data_dir, checkpoint):
+    from learningflow.cli.main import app
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Evaluation, Run
+    from sqlmodel import select
+
+    with session_scope() as s:
+        run = Run(name="r", scenario="overtaking", total_episodes=2, stage_episodes=1)
+        s.add(run)
+        s.flush()
+        run_id = run.id
+    args = [
+        "eval",
+        str(checkpoint),
+        "-n",
+        "2",
+        "-s",
+        "overtaking",
+        "-d",
+        "empty",
+        "-d",
+        "low",
+        "--processes",
+        "1",
+        "--controller",
+        "highway",
+        "--run-id",
+        str(run_id),
+        "--json",
+    ]
+    result = CliRunner().invoke(app, args)
+    assert result.exit_code == 0, result.output
+    assert "Empty" in result.output and "Low Density" in result.output and "TO(%)" in result.output
+    assert "Overtaking" in result.output
+    payload = json.loads(result.output.strip().splitlines()[-1])
+    assert [c["episodes"] for c in payload["cells"]] == [2, 2]
+    with session_scope() as s:
+        stored = s.exec(select(Evaluation).where(Evaluation.run_id == run_id)).one()
+        assert stored.cells == payload["cells"] and stored.episodes_per_cell == 2
+
+
+def test_cli_bad_checkpoint_and_unknown_run(data_dir, tmp_path, checkpoint):
+    from learningflow.cli.main import app
+
+    missing = CliRunner().invoke(app, ["eval", str(tmp_path / "nope.zip"), "-n", "1"])
+    assert missing.exit_code == 2 and "is missing" in missing.output
+    bad = tmp_path / "bad.zip"
+    bad.write_bytes(b"junk")
+    corrupt = CliRunner().invoke(app, ["eval", str(bad), "-n", "1"])
+    assert corrupt.exit_code == 2 and "cannot be read" in corrupt.output
+    no_run = CliRunner().invoke(app, ["eval", str(checkpoint), "-n", "1", "--run-id", "999"])
+    assert no_run.exit_code == 2 and "run 999 does not exist" in no_run.output
