@@ -2,8 +2,9 @@
 
 The sandboxed call is what the trainer does every environment step: `program(state)` with the
 guards compiled in and the result checked. The plain call runs the same source with real
-`math`/`numpy` and no checks. Each is timed over recorded states, interleaved, repeated; the
-overhead is min(sandboxed) - min(plain) per call (the minimum is the least noisy estimate).
+`math`/`numpy` and no checks. Each is timed in thread CPU time over recorded states, in many
+short interleaved samples; the overhead is min(sandboxed) - min(plain) per call (the minimum is
+the least noisy estimate on a shared machine), the median difference is reported alongside.
 """
 
 from __future__ import annotations
@@ -28,8 +29,8 @@ from learningflow.sim.scenarios import default_reward_code
 
 SCENARIO = "merging"
 N_STATES = 200
-REPEATS = 9
-PASSES = 25  # passes over the states per timing sample
+REPEATS = 200  # many short samples: the minimum then misses the other load on the machine
+PASSES = 2  # passes over the states per timing sample
 TARGET_US = 5.0
 
 NUMPY_REWARD = '''
@@ -71,11 +72,12 @@ def _plain(code: str) -> Callable[[RewardState], Any]:
 
 
 def _per_call_us(fn: Callable[[RewardState], Any], states: Sequence[RewardState]) -> float:
-    t0 = time.perf_counter()
+    """CPU time of this thread per call (not wall time: time spent preempted is not counted)."""
+    t0 = time.thread_time_ns()
     for _ in range(PASSES):
         for s in states:
             fn(s)
-    return 1e6 * (time.perf_counter() - t0) / (PASSES * len(states))
+    return 1e-3 * (time.thread_time_ns() - t0) / (PASSES * len(states))
 
 
 def measure(code: str, states: Sequence[RewardState]) -> dict[str, float]:
