@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from learningflow.sim.envs.fastidm import FastIDMVehicle
 from learningflow.sim.envs.fastroad import FastRoad, FastRoadNetwork
 from learningflow.sim.scenarios import make_unwrapped
 
@@ -13,6 +14,7 @@ def trace(scenario: str, fast: bool, seed: int, steps: int, cell: str):
                          config={"fast_road": fast, "low_level": "highway"})
     env.reset(seed=seed)
     assert isinstance(env.road, FastRoad) == fast
+    assert all(isinstance(v, FastIDMVehicle) == fast for v in env.road.vehicles[1:])
     rng = np.random.default_rng(seed)
     rows = []
     for _ in range(steps):

@@ -14,11 +14,13 @@ from pathlib import Path
 
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
+from highway_env.vehicle.behavior import IDMVehicle
 
 from learningflow.sim.curriculum import VEHICLE_COUNTS, CurriculumCell
 from learningflow.sim.envs.action import LANE_CHANGES, PaperAction
 from learningflow.sim.envs.config import ScenarioConfig, mpc_config_for, validate_config
 from learningflow.sim.envs.ego import EgoVehicle
+from learningflow.sim.envs.fastidm import FastIDMVehicle
 from learningflow.sim.envs.observation import PaperObservation
 from learningflow.sim.envs.path import LanePath
 from learningflow.sim.mpc.controller import MPCController
@@ -72,6 +74,11 @@ class LearningFlowEnv(AbstractEnv):
                          render_mode=render_mode)
 
     # ----- configuration -------------------------------------------------------------------
+    @property
+    def traffic_class(self) -> type:
+        """IDM class of the surrounding vehicles: the fast twin unless fast_road is off."""
+        return FastIDMVehicle if self.cfg.fast_road else IDMVehicle
+
     @property
     def vehicle_count(self) -> int:
         return VEHICLE_COUNTS[self.SCENARIO][self.cell.density]

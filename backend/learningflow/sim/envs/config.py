@@ -31,7 +31,7 @@ class ScenarioConfig(BaseModel):
     # the plan is applied sub-step by sub-step, never one control for a whole policy period.
     mpc_substeps: int = Field(3, ge=1, le=10)
     comfort_acc: float = Field(3.0, gt=0)  # m/s^2, slope of the reference speed profile
-    fast_road: bool = True  # pruned neighbour/lane/collision queries, same results as stock
+    fast_road: bool = True  # faster Road/RoadNetwork/IDM subclasses, results same as stock
 
 
 def _merge_checked(cls: type[BaseModel], data: dict, defaults: BaseModel | None,

@@ -25,7 +25,7 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
 
     SCENARIO = "merging"
     CONFIG_DEFAULTS = {"max_steps": 30, "speed_limit": 25.0}
-    GOAL_X = 370.0  # m, end of the merge section ("c" node)
+    GOAL_X = 370.0  # m, 60 m past the end of the merge lane (where stock merge-v0 ends too)
     TARGET_PATH = 1  # the main-road lane the ego must join
     EGO_START_S = (20.0, 90.0)  # m, ramp arc length of the ego start
     EGO_START_SPEED = (15.0, 22.0)  # m/s
@@ -73,7 +73,7 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
                 lane_index = path.lane_index_at(x)
                 lane = road.network.get_lane(lane_index)
                 v = spawn(road, lane, x - path.starts[path.lane_indices.index(lane_index)],
-                          speed, style_for(self.cell, rng))
+                          speed, style_for(self.cell, rng), self.traffic_class)
                 v.plan_route_to("d")
 
     def lane_change_allowed(self, from_path: int, to_path: int) -> bool:

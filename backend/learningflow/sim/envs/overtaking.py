@@ -61,4 +61,4 @@ class OvertakingEnv(LearningFlowEnv):
             for x in sample_positions(rng, count, lo, hi, self.MIN_GAP):
                 speed = float(rng.uniform(*self.TRAFFIC_SPEED)) * self.cfg.speed_limit
                 spawn(road, road.network.get_lane(("0", "1", lane_id)), float(x), speed,
-                      style_for(self.cell, rng))
+                      style_for(self.cell, rng), self.traffic_class)

@@ -42,9 +42,10 @@ def apply_style(vehicle: IDMVehicle, style: str) -> None:
     vehicle.style = style
 
 
-def spawn(road: Road, lane: AbstractLane, s: float, speed: float, style: str) -> IDMVehicle:
-    """An IDM vehicle on `lane` at arc length s, aligned with it, cruising at `speed`."""
-    v = IDMVehicle(road, lane.position(s, 0.0), lane.heading_at(s), speed, target_speed=speed)
+def spawn(road: Road, lane: AbstractLane, s: float, speed: float, style: str,
+          cls: type[IDMVehicle] = IDMVehicle) -> IDMVehicle:
+    """An IDM vehicle (of class `cls`) on `lane` at arc length s, cruising at `speed`."""
+    v = cls(road, lane.position(s, 0.0), lane.heading_at(s), speed, target_speed=speed)
     apply_style(v, style)
     road.vehicles.append(v)
     return v
