@@ -4,13 +4,14 @@ from __future__ import annotations
 
 import typer
 
-from learningflow.cli import bench, embedded, evaluate, train, users
+from learningflow.cli import bench, embedded, evaluate, reward, train, users
 
 app = typer.Typer(help="LearningFlow Studio: human-in-the-loop training of driving policies.", no_args_is_help=True)
 app.add_typer(bench.app, name="bench")
 app.command(name="train")(train.train)
 app.command(name="eval")(evaluate.evaluate)
 app.add_typer(users.app, name="users")
+app.add_typer(reward.app, name="reward")
 
 
 @app.command()
