@@ -200,3 +200,13 @@ def test_isinstance_accepts_the_builtin_type_names(state: RewardState) -> None:
         "    return x, {'x': x}\n"
     )
     assert compile_reward(code)(state)[0] == 1.0
+
+
+def test_every_problem_is_listed_root_cause_first() -> None:
+    code = "def reward(state):\n    x = open('f').read()\n    while x:\n        pass\n    return 1.0, {'a': 1.0}\n"
+    with pytest.raises(RewardCodeError) as info:
+        compile_reward(code)
+    message = info.value.message
+    assert message.startswith("`open` is not available: I/O is not allowed")
+    assert "line 2: attribute `.read` is not allowed" in message
+    assert "line 3: while loops are not allowed" in message

@@ -103,8 +103,10 @@ def parse_and_validate(code: str) -> ValidatedReward:
     if not checker.saw_return:
         checker.problem(function, "reward() never returns; end with `return total, components`")
     if checker.problems:
-        lineno, first = checker.problems[0]
-        rest = [f"line {ln}: {msg}" for ln, msg in checker.problems[1:]]
+        # By line; on one line a forbidden or unknown name (the root cause) before its attribute use.
+        problems = sorted(checker.problems, key=lambda p: (p[0] or 0, p[1]))
+        lineno, _, first = problems[0]
+        rest = [f"line {ln}: {msg}" for ln, _, msg in problems[1:]]
         message = first if not rest else first + "\nalso:\n" + "\n".join(rest)
         raise RewardCodeError(message, lineno)
     return ValidatedReward(tree=tree, function=function, param=param, locals=checker.assigned)
@@ -179,13 +181,13 @@ class _Checker(ast.NodeVisitor):
 
     def __init__(self, param: str) -> None:
         self.param = param
-        self.problems: list[tuple[int | None, str]] = []
+        self.problems: list[tuple[int | None, int, str]] = []
         self.assigned: set[str] = set()
         self.loaded: list[ast.Name] = []
         self.saw_return = False
 
-    def problem(self, node: ast.AST, message: str) -> None:
-        self.problems.append((getattr(node, "lineno", None), message))
+    def problem(self, node: ast.AST, message: str, rank: int = 1) -> None:
+        self.problems.append((getattr(node, "lineno", None), rank, message))
 
     def generic_visit(self, node: ast.AST) -> None:
         refused = _REFUSED_NODES.get(type(node))
@@ -248,14 +250,15 @@ class _Checker(ast.NodeVisitor):
             if name == self.param or name in self.assigned or name in _GLOBALS:
                 continue
             if name == "reward":
-                self.problem(node, "reward() must not refer to itself (recursion is not allowed)")
+                self.problem(node, "reward() must not refer to itself (recursion is not allowed)", rank=0)
             elif name in FORBIDDEN_NAMES:
-                self.problem(node, f"`{name}` is not available: {FORBIDDEN_NAMES[name]}")
+                self.problem(node, f"`{name}` is not available: {FORBIDDEN_NAMES[name]}", rank=0)
             else:
                 self.problem(
                     node,
                     f"name `{name}` is not defined; reward code can use `{self.param}.<field>`, "
                     f"local variables, math, np and the built-ins {', '.join(SAFE_BUILTINS[:-3])}",
+                    rank=0,
                 )
 
     def visit_Attribute(self, node: ast.Attribute) -> None:
