@@ -31,24 +31,30 @@ class Subject:
     env: gym.Env
     sample: Callable[[np.random.Generator], object]
     steps: int = 0
-    seconds: float = 0.0
+    seconds: float = 0.0  # wall clock
+    cpu_seconds: float = 0.0  # this thread's CPU time (robust to other processes' load)
     episodes: int = 0
     rng: np.random.Generator = field(default_factory=lambda: np.random.default_rng(0))
 
     def run(self, n: int) -> None:
         """n env steps with random actions (resets on episode end are timed too)."""
-        env, t0 = self.env, time.perf_counter()
+        env, t0, c0 = self.env, time.perf_counter(), time.thread_time()
         for _ in range(n):
             _, _, terminated, truncated, _ = env.step(self.sample(self.rng))
             if terminated or truncated:
                 self.episodes += 1
                 env.reset(seed=1000 + self.episodes)
         self.seconds += time.perf_counter() - t0
+        self.cpu_seconds += time.thread_time() - c0
         self.steps += n
 
     @property
     def rate(self) -> float:
         return self.steps / self.seconds if self.seconds else 0.0
+
+    @property
+    def cpu_rate(self) -> float:
+        return self.steps / self.cpu_seconds if self.cpu_seconds else 0.0
 
 
 def _ours(scenario: str, **config) -> gym.Env:
@@ -113,7 +119,7 @@ def _merge_stats(stats: list[MPCStats]) -> MPCStats:
     return out
 
 
-def measure(rounds: int = 5, steps: int = 40) -> dict:
+def measure(rounds: int = 16, steps: int = 12) -> dict:
     """Build every subject, then time them round-robin so machine load hits all alike."""
     subjects = [
         Subject("merging_mpc", _ours("merging"), _multi),
@@ -141,12 +147,17 @@ def measure(rounds: int = 5, steps: int = 40) -> dict:
                  "jit": bool(by["merging_mpc"].env.controller.solver.jit)}
     for s in subjects:
         out[f"steps_per_s_{s.name}"] = round(s.rate, 2)
-    for scen in ("merging", "overtaking"):
-        out[f"ratio_mpc_overhead_{scen}"] = round(by[f"{scen}_mpc"].rate
-                                                  / by[f"{scen}_highway"].rate, 3)
-    out["ratio_mpc_overhead"] = min(out["ratio_mpc_overhead_merging"],
-                                    out["ratio_mpc_overhead_overtaking"])
-    out["ratio_vs_stock_merge"] = round(by["merging_mpc"].rate / by["stock_merge"].rate, 3)
+        out[f"cpu_steps_per_s_{s.name}"] = round(s.cpu_rate, 2)
+    # Ratios on wall-clock rates (the headline) and on CPU-time rates (same code cost, but
+    # insensitive to other processes competing for the cores during the run).
+    for suffix, rate in (("", lambda s: s.rate), ("_cpu", lambda s: s.cpu_rate)):
+        for scen in ("merging", "overtaking"):
+            out[f"ratio_mpc_overhead_{scen}{suffix}"] = round(
+                rate(by[f"{scen}_mpc"]) / rate(by[f"{scen}_highway"]), 3)
+        out[f"ratio_mpc_overhead{suffix}"] = min(out[f"ratio_mpc_overhead_merging{suffix}"],
+                                                 out[f"ratio_mpc_overhead_overtaking{suffix}"])
+        out[f"ratio_vs_stock_merge{suffix}"] = round(
+            rate(by["merging_mpc"]) / rate(by["stock_merge"]), 3)
     for solver, names in (("sqp", ("merging_mpc", "overtaking_mpc")),
                           ("ipopt", ("merging_ipopt", "overtaking_ipopt"))):
         st = _merge_stats([by[n].env.controller.stats for n in names])
@@ -176,7 +187,7 @@ def print_table(out: dict) -> None:
     Console().print(table)
 
 
-def run(json_output: bool = False, rounds: int = 5, steps: int = 40) -> dict:
+def run(json_output: bool = False, rounds: int = 16, steps: int = 12) -> dict:
     """Measure, print the table and, with json_output, a last line of flat JSON."""
     out = measure(rounds=rounds, steps=steps)
     print_table(out)
