@@ -210,3 +210,8 @@ def test_every_problem_is_listed_root_cause_first() -> None:
     assert message.startswith("`open` is not available: I/O is not allowed")
     assert "line 2: attribute `.read` is not allowed" in message
     assert "line 3: while loops are not allowed" in message
+
+
+def test_star_arguments_in_calls_still_work(state: RewardState) -> None:
+    code = "def reward(state):\n    xs = [0.5, 0.25]\n    m = max(*xs)\n    return m, {'m': m}\n"
+    assert compile_reward(code)(state) == (0.5, {"m": 0.5})

@@ -313,11 +313,30 @@ class _Checker(ast.NodeVisitor):
         for kw in node.keywords:
             if kw.arg is None:
                 self.problem(node, "`**kwargs` in calls is not allowed; pass keywords explicitly")
-        self.generic_visit(node)
+        for arg in node.args:  # `f(*args)` is the one place a star may appear
+            if isinstance(arg, ast.Starred):
+                self.visit(arg.value)
+            else:
+                self.visit(arg)
+        self.visit(node.func)
+        for kw in node.keywords:
+            self.visit(kw.value)
 
     def visit_Starred(self, node: ast.Starred) -> None:
         if isinstance(node.ctx, ast.Store):
             self.problem(node, "starred assignment (`a, *b = ...`) is not allowed; index explicitly")
+        else:
+            self.problem(node, "`*` unpacking inside a list, tuple or set is not allowed; build it explicitly")
+
+    def visit_Subscript(self, node: ast.Subscript) -> None:
+        if isinstance(node.ctx, ast.Store) and _has_slice(node.slice):
+            self.problem(node, "slice assignment (`x[a:b] = ...`) is not allowed; build a new list instead")
+            return
+        self.generic_visit(node)
+
+    def visit_Dict(self, node: ast.Dict) -> None:
+        if any(key is None for key in node.keys):
+            self.problem(node, "`**` unpacking inside a dict is not allowed; copy entries explicitly")
             return
         self.generic_visit(node)
 
@@ -333,6 +352,12 @@ class _Checker(ast.NodeVisitor):
             return
         self.visit(node.target)
         self.visit(node.value)  # the annotation itself is dropped before compiling
+
+
+def _has_slice(node: ast.AST) -> bool:
+    return isinstance(node, ast.Slice) or (
+        isinstance(node, ast.Tuple) and any(isinstance(e, ast.Slice) for e in node.elts)
+    )
 
 
 def _simple_key(node: ast.AST) -> bool:

@@ -1,0 +1,7 @@
+# expect: `\*` unpacking inside a list
+# why: [*l, *l] concatenates without the + operator
+def reward(state):
+    l = [0.0]
+    for i in range(40):
+        l = [*l, *l]
+    return 1.0, {"a": 1.0}
