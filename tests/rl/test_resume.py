@@ -133,3 +133,10 @@ def test_checkpoint_of_another_algorithm_is_refused(tmp_path):
     s0 = train_stage(spec(tmp_path / "s0.zip", episodes=1), lambda b: None)
     with pytest.raises(CheckpointError, match="holds a ppo policy"):
         train_stage(spec(tmp_path / "s1.zip", ckpt_in=s0.checkpoint, episodes=1, algorithm="dqn"), lambda b: None)
+
+
+def test_stage_without_learner_settings_continues_the_checkpoint_learner(tmp_path):
+    s0 = train_stage(spec(tmp_path / "s0.zip", episodes=1, algorithm="dqn"), lambda b: None)
+    follow = spec(tmp_path / "s1.zip", ckpt_in=s0.checkpoint, episodes=1, seed=8)
+    follow.algo = None  # e.g. the reward ranker's short evaluation, which does not know the run's learner
+    assert train_stage(follow, lambda b: None).state.algorithm == "dqn"

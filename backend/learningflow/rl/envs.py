@@ -11,6 +11,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from learningflow.rl.actions import ACTION_WRAPPERS
 from learningflow.rl.curriculum import EpsGreedyCurriculum
+from learningflow.rl.reward_errors import RaiseRewardErrors, ReportRewardErrors
 from learningflow.sim.curriculum import CurriculumCell
 
 
@@ -49,7 +50,7 @@ class EnvFactory:
         pool = [CurriculumCell.parse_key(k) for k in self.pool] or None
         env = EpsGreedyCurriculum(env, CurriculumCell.parse_key(self.cell), self.eps, seed=self.seed, pool=pool)
         wrapper = ACTION_WRAPPERS[self.algorithm]
-        return Monitor(wrapper(env) if wrapper else env)
+        return Monitor(ReportRewardErrors(wrapper(env) if wrapper else env))
 
 
 def build_vec_env(
@@ -75,4 +76,4 @@ def build_vec_env(
     ]
     vec = DummyVecEnv(factories) if n == 1 else SubprocVecEnv(factories, start_method="forkserver")
     vec.seed(seed)
-    return vec
+    return RaiseRewardErrors(vec)

@@ -7,7 +7,7 @@ in a fresh process reproduces it exactly (single env, CPU).
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import torch
@@ -33,7 +33,7 @@ class StageSpec:
     seed: int
     checkpoint_in: Path | None  # None: a fresh policy
     checkpoint_out: Path
-    algo: AlgoSettings = field(default_factory=AlgoSettings)
+    algo: AlgoSettings | None = None  # None: the checkpoint's learner, or the paper's PPO for a fresh policy
     n_envs: int | None = None  # None: one env process per core
     pool: tuple[str, ...] = ()  # cells of the random eps pick (empty: the whole curriculum set)
     env_config: dict | None = None  # ScenarioConfig overrides, e.g. {"low_level": "highway"}
@@ -63,8 +63,9 @@ def train_stage(spec: StageSpec, sink: EpisodeSink) -> StageResult:
     if spec.deterministic:
         torch.use_deterministic_algorithms(True)
     prior = read_checkpoint(spec.checkpoint_in) if spec.checkpoint_in is not None else None
-    algorithm = prior.state.algorithm if prior else spec.algo.algorithm
-    if prior and algorithm != spec.algo.algorithm:
+    settings = spec.algo or AlgoSettings()
+    algorithm = prior.state.algorithm if prior else settings.algorithm
+    if prior and spec.algo is not None and algorithm != spec.algo.algorithm:
         raise CheckpointError(
             f"checkpoint {spec.checkpoint_in} holds a {algorithm} policy, this stage asks for {spec.algo.algorithm}"
         )
@@ -84,8 +85,8 @@ def train_stage(spec: StageSpec, sink: EpisodeSink) -> StageResult:
             model = load_model(prior, ALGO_CLASSES[algorithm], env, spec.checkpoint_in)
             base = prior.state
         else:
-            model = build_model(spec.algo, env, spec.seed)
-            base = TrainState(algorithm=algorithm, scenario=spec.scenario, settings=spec.algo.model_dump())
+            model = build_model(settings, env, spec.seed)
+            base = TrainState(algorithm=algorithm, scenario=spec.scenario, settings=settings.model_dump(mode="json"))
         model._last_obs = None  # the envs are new: SB3 resets (and seeds) them when learning starts
         callback = StageCallback(spec.episodes, spec.first_episode, sink)
         model.learn(
