@@ -18,6 +18,7 @@ def broker_config(settings: Settings) -> dict:
         folder.mkdir(parents=True, exist_ok=True)
     return {
         "broker_url": "filesystem://",
+        "broker_transport": "learningflow_worker.fsbroker:Transport",  # atomic puts (kombu's race)
         "broker_transport_options": {
             "data_folder_in": str(queue),
             "data_folder_out": str(queue),
