@@ -38,7 +38,10 @@ class DryRunLimits:
 
 @dataclass
 class RewardCheckReport:
-    """Verdict of `check_reward`: errors reject, warnings inform the reviewer."""
+    """Verdict of `check_reward`: errors reject, warnings inform the reviewer.
+
+    `component_ranges` maps each component to (min, mean, max) over the states and the probes.
+    """
 
     ok: bool
     errors: list[str] = field(default_factory=list)

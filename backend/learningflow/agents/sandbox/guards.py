@@ -92,7 +92,10 @@ _INPLACE: dict[str, Callable[[Any, Any], Any]] = {
 
 
 class Budget:
-    """Work left in the current call: loop iterations plus elements built; reset before each call."""
+    """Work left in the current call: loop iterations plus elements built; reset before each call.
+
+    One per program, so a RewardProgram must not be called from two threads at once.
+    """
 
     __slots__ = ("left",)
 

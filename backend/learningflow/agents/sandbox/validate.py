@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import ast
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 from learningflow.agents.sandbox.errors import RewardCodeError
 from learningflow.agents.sandbox.policy import (
@@ -69,7 +69,6 @@ class ValidatedReward:
     tree: ast.Module
     function: ast.FunctionDef
     param: str
-    locals: set[str] = field(default_factory=set)
 
 
 def parse_and_validate(code: str) -> ValidatedReward:
@@ -109,7 +108,7 @@ def parse_and_validate(code: str) -> ValidatedReward:
         rest = [f"line {ln}: {msg}" for ln, _, msg in problems[1:]]
         message = first if not rest else first + "\nalso:\n" + "\n".join(rest)
         raise RewardCodeError(message, lineno)
-    return ValidatedReward(tree=tree, function=function, param=param, locals=checker.assigned)
+    return ValidatedReward(tree=tree, function=function, param=param)
 
 
 def _find_reward_function(tree: ast.Module) -> ast.FunctionDef:
