@@ -23,6 +23,7 @@ from learningflow.agents.ranking import ShortEvaluation
 from learningflow.agents.registry import get_team
 from learningflow.agents.sandbox.errors import RewardCodeError, RewardRuntimeError
 from learningflow.agents.team import PlanningContext, PlanningPaused, plan_proposal
+from learningflow.reports import rollup
 from learningflow.rl.curriculum import eps_at
 from learningflow.rl.presets import fixed_draft, get_preset, stage_kwargs
 from learningflow.rl.recording import EpisodeRecord
@@ -498,7 +499,9 @@ def reject(proposal_id: int, actor: str, comment: str, dispatcher: Dispatcher) -
 def _episode_sink(run_id: int, stage_index: int):
     def write(batch: list[EpisodeRecord]) -> None:
         with session_scope() as session:
-            session.add_all(Episode(run_id=run_id, stage_index=stage_index, **asdict(r)) for r in batch)
+            rows = [Episode(run_id=run_id, stage_index=stage_index, **asdict(r)) for r in batch]
+            session.add_all(rows)
+            rollup.add(session, run_id, rows)  # chart sums of long runs, in the same transaction
             payload = {"episodes": [asdict(r) for r in batch], "stage_index": stage_index, "eps": eps_at(stage_index)}
             events.record(session, run_id, "episodes", payload)
         events.announce(run_id)
@@ -514,6 +517,7 @@ def _reward_failed(run_id: int, stage_id: int, exc: Exception, code: str) -> Non
         run, stage = get_run(session, run_id), session.get(Stage, stage_id)
         failed = session.get(Proposal, stage.proposal_id)
         session.exec(delete(Episode).where(Episode.run_id == run_id, Episode.stage_index == stage.index))
+        rollup.rebuild_from(session, run_id, run.episodes_done)
         message = f"stage {stage.index} stopped: the reward program failed during training: {exc}"
         retry = Proposal(
             **failed.model_dump(exclude={"id", "status", "error", "created_at", "reward_code"}),
@@ -547,6 +551,7 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
             select(Checkpoint).where(Checkpoint.run_id == run_id, Checkpoint.stage_index == stage_index - 1)
         ).first()
         session.exec(delete(Episode).where(Episode.run_id == run_id, Episode.stage_index == stage_index))
+        rollup.rebuild_from(session, run_id, run.episodes_done)
         stage.state, stage.started_at = "running", utcnow()
         session.add(stage)
         remaining = run.total_episodes - run.episodes_done

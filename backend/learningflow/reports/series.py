@@ -1,8 +1,9 @@
-"""Chart series of a run, aggregated in SQL into at most `max_points` bins of consecutive episodes.
+"""Chart series of a run in at most `max_points` bins of consecutive episodes.
 
-A run of 200,000 episodes reaches the browser as ~1,500 points per curve, not 200,000. Bins have
-a fixed width `w` (episode `i` is in bin `i // w`), so the live page can merge streamed episodes
-into the last bin exactly as the server would have.
+A run of 200,000 episodes reaches the browser as ~1,500 points per curve, not 200,000. Bins have a
+fixed width `w` (episode `i` is in bin `i // w`), so the live page merges streamed episodes into the
+last bin exactly as the server would. Short runs are aggregated straight from the episodes; long runs
+from the rollup blocks (`reports.rollup`), with `w` a multiple of the block width.
 """
 
 from __future__ import annotations
@@ -13,94 +14,151 @@ import math
 from sqlalchemy import Integer, case, func, select
 from sqlmodel import Session
 
+from learningflow.reports import rollup
 from learningflow.rl.curriculum import eps_at
-from learningflow.store.models import Episode
+from learningflow.store.models import Episode, EpisodeRollup
 
 MAX_POINTS = 1500
-COMPONENT_SAMPLES_PER_BIN = 16  # component means use every s-th episode of a wide bin (they are noisy sums)
+DIRECT_MAX = 20_000  # up to this many episodes, aggregate the episodes themselves
 OUTCOMES = ("success", "collision", "timeout")
 
 _ep = Episode.__table__.c
+_ro = EpisodeRollup.__table__.c
 
 
 def bin_width(n_episodes: int, max_points: int = MAX_POINTS) -> int:
     return max(1, math.ceil(n_episodes / max_points))
 
 
-def component_names(session: Session, run_id: int) -> list[str]:
-    """Names of the reward components: taken from the first and last episode of every stage."""
-    firsts = (
-        select(func.min(_ep.index))
-        .where(_ep.run_id == run_id)
-        .group_by(_ep.stage_index)
-        .union(select(func.max(_ep.index)).where(_ep.run_id == run_id).group_by(_ep.stage_index))
-    ).subquery()
-    rows = session.connection().execute(
-        select(_ep.components).where(_ep.run_id == run_id, _ep.index.in_(select(firsts.c[0])))
-    )
-    names: set[str] = set()
-    for (components,) in rows:
-        names.update(json.loads(components) if isinstance(components, str) else components)
-    return sorted(names)
-
-
 def run_series(session: Session, run_id: int, max_points: int = MAX_POINTS) -> dict:
     """Binned curves: counts per outcome, mean return, mean of every component, eps, curriculum timeline."""
     conn = session.connection()
     n, last = conn.execute(select(func.count(), func.max(_ep.index)).where(_ep.run_id == run_id)).one()
-    w = bin_width(last + 1 if last is not None else 0, max_points)
-    names = component_names(session, run_id) if n else []
+    need = bin_width(last + 1 if last is not None else 0, max_points)
+    if n <= DIRECT_MAX or need <= 1:
+        names, rows = _from_episodes(session, run_id, need)
+        return _merge(rows, names, need, n, last)
+    if rollup.covered(session, run_id) != n:  # written before rollups existed, or interrupted: rebuild once
+        rollup.rebuild_from(session, run_id, 0)
+        session.commit()
+    w = math.ceil(need / rollup.WIDTH) * rollup.WIDTH
+    names, rows = _from_rollup(session, run_id, w // rollup.WIDTH)
+    return _merge(rows, names, w, n, last)
+
+
+def _from_episodes(session: Session, run_id: int, w: int) -> tuple[list[str], list]:
+    conn = session.connection()
     b = (_ep.index / w).cast(Integer) if w > 1 else _ep.index
+    names: set[str] = set()
+    for (components,) in conn.execute(select(_ep.components).where(_ep.run_id == run_id)):
+        names.update(json.loads(components) if isinstance(components, str) else components)
+    ordered = sorted(names)
     outcome_sums = [func.sum(case((_ep.outcome == o, 1), else_=0)) for o in OUTCOMES]
+    value = {name: _ep.components[name].as_float() for name in ordered}
     rows = conn.execute(
-        select(b, func.count(), *outcome_sums, func.avg(_ep.ret), func.max(_ep.stage_index))
-        .where(_ep.run_id == run_id)
-        .group_by(b)
-        .order_by(b)
-    ).all()
-    out: dict = {
-        "width": w,
-        "episodes": n,
-        "last_index": -1 if last is None else last,
-        "bin": [r[0] for r in rows],
-        "count": [r[1] for r in rows],
-    }
-    for i, o in enumerate(OUTCOMES):
-        out[o] = [r[2 + i] for r in rows]
-    out["ret"] = [round(r[5], 4) for r in rows]
-    out["stage"] = [r[6] for r in rows]
-    out["eps"] = [round(eps_at(r[6]), 4) for r in rows]
-    out["components"] = _component_means(conn, run_id, w, names, out["bin"])
-    out["timeline"] = _timeline(conn, run_id, w)
-    return out
-
-
-def _component_means(conn, run_id: int, w: int, names: list[str], bins: list[int]) -> dict[str, list]:
-    if not names:
-        return {}
-    stride = max(1, w // COMPONENT_SAMPLES_PER_BIN)
-    b = (_ep.index / w).cast(Integer) if w > 1 else _ep.index
-    where = [_ep.run_id == run_id] + ([_ep.index % stride == 0] if stride > 1 else [])
-    cols = [func.avg(_ep.components[name].as_float()) for name in names]
-    means = {r[0]: r[1:] for r in conn.execute(select(b, *cols).where(*where).group_by(b))}
-    return {
-        name: [None if (v := means.get(k, (None,) * len(names))[j]) is None else round(v, 4) for k in bins]
-        for j, name in enumerate(names)
-    }
-
-
-def _timeline(conn, run_id: int, w: int) -> dict:
-    """Curriculum cell over episodes: the agents' picks per bin, and the eps-greedy random picks marked."""
-    b = (_ep.index / w).cast(Integer) if w > 1 else _ep.index
-    rows = conn.execute(
-        select(b, _ep.cell, _ep.eps_pick, func.count())
+        select(
+            b,
+            _ep.cell,
+            _ep.eps_pick,
+            func.count(),
+            func.count(),
+            *outcome_sums,
+            func.sum(_ep.ret),
+            func.max(_ep.stage_index),
+            *[func.sum(value[name]) for name in ordered],
+            *[func.count(value[name]) for name in ordered],
+        )
         .where(_ep.run_id == run_id)
         .group_by(b, _ep.cell, _ep.eps_pick)
         .order_by(b)
     ).all()
-    return {
-        "bin": [r[0] for r in rows],
-        "cell": [r[1] for r in rows],
-        "eps_pick": [bool(r[2]) for r in rows],
-        "count": [r[3] for r in rows],
+    return ordered, rows
+
+
+def _from_rollup(session: Session, run_id: int, blocks_per_bin: int) -> tuple[list[str], list]:
+    conn = session.connection()
+    raw = conn.execute(
+        select(_ro.block, _ro.count, _ro.success, _ro.collision, _ro.timeout, _ro.ret_sum, _ro.stage_max, _ro.sums)
+        .where(_ro.run_id == run_id)
+        .order_by(_ro.block)
+    ).all()
+    decoded = [(r, _json(r[7])) for r in raw]
+    names = sorted({name for _, sums in decoded for name in sums.get("sum", {})})
+    k = len(names)
+    rows = []
+    bins: dict[int, list] = {}
+    cells: dict[int, dict[str, int]] = {}
+    for r, sums in decoded:
+        b = r[0] // blocks_per_bin
+        acc = bins.get(b)
+        if acc is None:
+            acc = bins[b] = [0, 0, 0, 0, 0.0, 0] + [0.0] * k + [0] * k
+            cells[b] = {}
+        for i in range(4):
+            acc[i] += r[1 + i]
+        acc[4] += r[5]
+        acc[5] = max(acc[5], r[6])
+        total, n = sums.get("sum", {}), sums.get("n", {})
+        for j, name in enumerate(names):
+            acc[6 + j] += total.get(name, 0.0)
+            acc[6 + k + j] += n.get(name, 0)
+        for key, count in sums.get("cells", {}).items():
+            cells[b][key] = cells[b].get(key, 0) + count
+    for b, acc in bins.items():
+        # The bin's totals ride on its first (cell, eps pick) group; the others only feed the timeline.
+        groups = sorted(cells[b].items()) or [("|0", 0)]
+        for g, (key, count) in enumerate(groups):
+            cell, _, pick = key.rpartition("|")
+            if g == 0:
+                rows.append((b, cell, pick == "1", count, acc[0], *acc[1:]))
+            else:
+                rows.append((b, cell, pick == "1", count, 0, 0, 0, 0, 0.0, acc[5], *([0.0] * k), *([0] * k)))
+    return names, rows
+
+
+def _json(value) -> dict:
+    return json.loads(value) if isinstance(value, str) else (value or {})
+
+
+def _merge(rows, names: list[str], w: int, n: int, last: int | None) -> dict:
+    """Fold (bin, cell, eps pick, group episodes, bin episodes, S, C, TO, return sum, stage, component sums,
+    component counts) rows into bins, and keep the (bin, cell, eps pick) groups as the curriculum timeline."""
+    k = len(names)
+    out: dict = {"width": w, "episodes": n, "last_index": -1 if last is None else last, "bin": [], "count": []}
+    for o in OUTCOMES:
+        out[o] = []
+    ret_sum, stage, comp_sum, comp_n = [], [], [[] for _ in names], [[] for _ in names]
+    timeline: dict = {"bin": [], "cell": [], "eps_pick": [], "count": []}
+    for r in rows:
+        bin_ = r[0]
+        timeline["bin"].append(bin_)
+        timeline["cell"].append(r[1])
+        timeline["eps_pick"].append(bool(r[2]))
+        timeline["count"].append(r[3])
+        if not out["bin"] or out["bin"][-1] != bin_:
+            out["bin"].append(bin_)
+            out["count"].append(0)
+            for o in OUTCOMES:
+                out[o].append(0)
+            ret_sum.append(0.0)
+            stage.append(0)
+            for j in range(k):
+                comp_sum[j].append(0.0)
+                comp_n[j].append(0)
+        out["count"][-1] += r[4]
+        for i, o in enumerate(OUTCOMES):
+            out[o][-1] += r[5 + i]
+        ret_sum[-1] += r[8]
+        stage[-1] = max(stage[-1], r[9])
+        for j in range(k):
+            comp_sum[j][-1] += r[10 + j] or 0.0
+            comp_n[j][-1] += r[10 + k + j] or 0
+    out["ret"] = [round(t / c, 4) for t, c in zip(ret_sum, out["count"], strict=True)]
+    out["stage"] = stage
+    out["eps"] = [round(eps_at(st), 4) for st in stage]
+    out["components"] = {
+        name: [round(t / c, 4) if c else None for t, c in zip(comp_sum[j], comp_n[j], strict=True)]
+        for j, name in enumerate(names)
     }
+    out["timeline"] = timeline
+    return out

@@ -134,6 +134,24 @@ class Episode(SQLModel, table=True):
     wall_time: float  # s since the stage started
 
 
+class EpisodeRollup(SQLModel, table=True):
+    """Sums over a block of consecutive episodes of a run, so chart series of long runs read few rows."""
+
+    __tablename__ = "episode_rollup"
+    __table_args__ = (UniqueConstraint("run_id", "block"),)
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    block: int  # episode index // learningflow.reports.rollup.WIDTH
+    count: int = 0
+    success: int = 0
+    collision: int = 0
+    timeout: int = 0
+    ret_sum: float = 0.0
+    stage_max: int = 0
+    # {"sum": {component: sum}, "n": {component: episodes}, "cells": {"<cell>|<eps pick 0/1>": episodes}}
+    sums: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
+
+
 class AgentCall(SQLModel, table=True):
     id: int | None = Field(default=None, primary_key=True)
     run_id: int = Field(foreign_key="run.id", index=True)
