@@ -215,3 +215,10 @@ def test_every_problem_is_listed_root_cause_first() -> None:
 def test_star_arguments_in_calls_still_work(state: RewardState) -> None:
     code = "def reward(state):\n    xs = [0.5, 0.25]\n    m = max(*xs)\n    return m, {'m': m}\n"
     assert compile_reward(code)(state) == (0.5, {"m": 0.5})
+
+
+def test_runtime_error_text_is_kept_short(state: RewardState) -> None:
+    code = "def reward(state):\n    d = {}\n    x = d['k' * 4000]\n    return x, {'x': x}\n"
+    with pytest.raises(RewardRuntimeError, match="KeyError") as info:
+        compile_reward(code)(state)
+    assert len(str(info.value)) < 400

@@ -58,8 +58,10 @@ class RewardProgram:
                 raise RewardRuntimeError(exc.message, _reward_line(exc.__traceback__)) from None
             raise
         except Exception as exc:  # the code's own failure, reported like a traceback line
+            text = str(exc)
+            text = text if len(text) <= 300 else text[:300] + "..."
             raise RewardRuntimeError(
-                f"reward code raised {type(exc).__name__}: {exc}", _reward_line(exc.__traceback__)
+                f"reward code raised {type(exc).__name__}: {text}", _reward_line(exc.__traceback__)
             ) from None
         return check_result(result)
 
