@@ -137,3 +137,17 @@ def test_states_with_numpy_values_are_an_environment_error(states: list[RewardSt
     bad = [dataclasses.replace(states[0], progress=np.float64(1.0)), *states[1:]]
     with pytest.raises(SandboxEnvironmentError, match="RewardState.progress"):
         check_reward(default_reward_code("merging"), "merging", bad)
+
+
+def test_slow_reward_is_rejected_by_its_time_per_call(states: list[RewardState]) -> None:
+    code = (
+        "def reward(state):\n"
+        "    row = [0.5] * 4000\n"
+        "    n = 0.0\n"
+        "    for i in range(1500):\n"
+        "        n = n + row.count(0.25)\n"
+        "    return 1.0, {'a': 1.0}\n"
+    )
+    report = check_reward(code, "merging", states[:1], limits=DryRunLimits(cpu_seconds=10.0, wall_seconds=60.0))
+    assert not report.ok
+    assert "ms per call (limit 20 ms)" in report.errors[0]

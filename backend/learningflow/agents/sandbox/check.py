@@ -51,7 +51,7 @@ class RewardCheckReport:
     code_hash: str = ""
     n_states: int = 0  # recorded (or given) states evaluated
     n_probes: int = 0  # probe states (terminal outcomes, no progress) evaluated on top
-    call_us: float | None = None  # mean sandboxed call time in the dry run
+    call_us: float | None = None  # median sandboxed call time in the dry run
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON types: ranges become [min, mean, max] lists."""

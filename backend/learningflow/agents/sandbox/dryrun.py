@@ -10,6 +10,7 @@ from __future__ import annotations
 import json
 import math
 import resource
+import statistics
 import sys
 import time
 from typing import Any
@@ -42,7 +43,7 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
         return {"ok": False, "phase": "compile", "error": exc.message, "lineno": exc.lineno}
     states = [RewardState(**s) for s in request["states"]]
     results: list[tuple[float, dict[str, float]]] = []
-    elapsed = 0.0
+    times: list[float] = []
     for i, state in enumerate(states):
         t0 = time.perf_counter()
         try:
@@ -59,12 +60,12 @@ def run(request: dict[str, Any]) -> dict[str, Any]:
             )
         except RecursionError:
             return _failure(i, "reward code recursed too deeply; flatten the data", None, results)
-        elapsed += time.perf_counter() - t0
+        times.append(time.perf_counter() - t0)
     return {
         "ok": True,
         "phase": "run",
         "results": results,
-        "call_us": 1e6 * elapsed / max(1, len(states)),
+        "call_us": 1e6 * statistics.median(times) if times else 0.0,  # robust to preemption
         "max_rss_kb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss,
     }
 
