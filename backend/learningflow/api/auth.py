@@ -43,10 +43,16 @@ def _resolve(request: Request) -> service.Principal | None:
     token, cookie = _bearer(request), request.cookies.get(SESSION_COOKIE, "")
     if not token and not cookie:
         return None
-    with Session(get_engine()) as session:
+    session = Session(get_engine())
+    try:
         if token:
             return service.resolve_token(session, token)
         return service.resolve_session(session, cookie)
+    finally:
+        try:
+            session.close()
+        except OperationalError:  # the database dropped the connection: discard it
+            session.invalidate()
 
 
 def _same_origin(request: Request) -> bool:

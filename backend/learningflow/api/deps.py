@@ -6,6 +6,7 @@ from collections.abc import Iterator
 from typing import Annotated
 
 from fastapi import Depends, Request
+from sqlalchemy.exc import OperationalError
 from sqlmodel import Session
 
 from learningflow.api.auth import NotAuthenticated
@@ -15,8 +16,19 @@ from learningflow.workflow import Dispatcher
 
 
 def get_session() -> Iterator[Session]:
-    with Session(get_engine()) as session:
+    session = Session(get_engine())
+    try:
         yield session
+    finally:
+        close_quietly(session)
+
+
+def close_quietly(session: Session) -> None:
+    """Close after the response; a connection the database dropped is discarded, not an error then."""
+    try:
+        session.close()
+    except OperationalError:
+        session.invalidate()
 
 
 def get_dispatcher() -> Dispatcher:

@@ -1,0 +1,48 @@
+"""PostgreSQL connections cut: requests get a clear 503 (nothing half-written), and service comes back."""
+
+from __future__ import annotations
+
+import uuid
+
+import pytest
+
+from tests.reliability.processes import CutOff
+from tests.support.stack import answers, running_stack
+
+pytestmark = pytest.mark.postgres
+
+
+@pytest.fixture
+def cut_postgres_stack(tmp_path):
+    if not answers("127.0.0.1", 5432):
+        pytest.skip("PostgreSQL does not answer on 127.0.0.1:5432")
+    import sqlalchemy as sa
+
+    schema = f"lf_cut_{uuid.uuid4().hex[:8]}"
+    admin = sa.create_engine("postgresql+psycopg://postgres@127.0.0.1:5432/test")
+    with admin.begin() as conn:
+        conn.execute(sa.text(f"CREATE SCHEMA {schema}"))
+    proxy = CutOff(5432)
+    url = f"postgresql+psycopg://postgres@127.0.0.1:{proxy.port}/test?options=-csearch_path%3D{schema}"
+    try:
+        with running_stack(tmp_path / "stack", {"DATABASE_URL": url}, worker=False) as stack:
+            yield stack, proxy
+    finally:
+        proxy.close()
+        with admin.begin() as conn:
+            conn.execute(sa.text(f"DROP SCHEMA {schema} CASCADE"))
+        admin.dispose()
+
+
+def test_database_cut_gives_503_then_recovers(cut_postgres_stack):
+    stack, proxy = cut_postgres_stack
+    before = stack.http.get("/api/runs").json()
+    proxy.cut()
+    for method, path, body in (("GET", "/api/runs", None), ("POST", "/api/runs", {"total_episodes": 2})):
+        response = stack.http.request(method, path, json=body)
+        assert response.status_code == 503, response.text
+        assert "database is unavailable" in response.json()["detail"]
+        assert response.headers["retry-after"] == "5"
+    proxy.restore()
+    assert stack.wait_for(lambda: stack.http.get("/api/runs").status_code == 200, timeout=30, what="recovery")
+    assert stack.http.get("/api/runs").json() == before  # the refused create left nothing behind

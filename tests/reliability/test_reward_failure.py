@@ -1,0 +1,80 @@
+"""A reward program that raises during training: the stage fails cleanly, the run awaits review with the
+traceback, the same code is up for review again, and fixing it trains the stage from scratch."""
+
+from __future__ import annotations
+
+from sqlmodel import select
+
+RAISES_LATE = """def reward(state):
+    if state.step > 3:
+        return 1.0 / 0.0, {}
+    return 0.0, {"zero": 0.0}
+"""
+
+
+class Queue:
+    """The Dispatcher boundary, recorded instead of sent to Celery (the test calls the stages itself)."""
+
+    def __init__(self):
+        self.sent: list[tuple] = []
+
+    def plan(self, run_id: int) -> None:
+        self.sent.append(("plan", run_id))
+
+    def train(self, run_id: int, stage_index: int) -> None:
+        self.sent.append(("train", run_id, stage_index))
+
+
+def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
+    from learningflow import workflow
+    from learningflow.schemas import RunCreate
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Episode, Proposal, Stage
+
+    queue = Queue()
+    run = workflow.create_run(RunCreate(name="bad reward", total_episodes=8, stage_episodes=4), queue)
+    first = workflow.plan(run.id, queue)
+    workflow.approve(first.id, "tester", queue, reward_code=RAISES_LATE)
+
+    workflow.run_stage(run.id, 0, queue)  # returns normally: the worker's task ends cleanly
+
+    with session_scope() as session:
+        state = workflow.get_run(session, run.id)
+        assert state.state == "awaiting_review"
+        assert "ZeroDivisionError" in state.error and "Traceback" in state.error
+        proposals = session.exec(select(Proposal).where(Proposal.run_id == run.id).order_by(Proposal.id)).all()
+        assert [p.status for p in proposals] == ["failed", "pending"]
+        again = proposals[-1]
+        assert again.reward_code == RAISES_LATE and "ZeroDivisionError" in again.error
+        assert session.exec(select(Stage).where(Stage.run_id == run.id)).all() == []
+        assert session.exec(select(Episode).where(Episode.run_id == run.id)).all() == []
+        assert state.episodes_done == 0 and state.stages_done == 0
+
+    fixed = RAISES_LATE.replace("return 1.0 / 0.0, {}", 'return 1.0, {"late": 1.0}')
+    workflow.approve(again.id, "tester", queue, reward_code=fixed)
+    workflow.run_stage(run.id, 0, queue)
+    with session_scope() as session:
+        state = workflow.get_run(session, run.id)
+        assert state.stages_done == 1 and state.error == ""
+        indices = session.exec(select(Episode.index).where(Episode.run_id == run.id).order_by(Episode.index)).all()
+        assert list(indices) == [0, 1, 2, 3]
+    assert queue.sent[-1] == ("plan", run.id)
+
+
+def test_a_duplicate_train_message_does_nothing_while_the_stage_is_held(data_dir):
+    from learningflow import leases, workflow
+    from learningflow.schemas import RunCreate
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Stage
+
+    queue = Queue()
+    run = workflow.create_run(RunCreate(name="dup", total_episodes=4, stage_episodes=4), queue)
+    stage = workflow.approve(workflow.plan(run.id, queue).id, "tester", queue)
+    with session_scope() as session:
+        assert leases.claim_stage(session, stage.id)  # a live worker holds it (fresh heartbeat)
+    workflow.run_stage(run.id, 0, queue)  # the duplicate: returns at once
+    with session_scope() as session:
+        held = session.get(Stage, stage.id)
+        assert (held.state, held.attempts) == ("running", 1)
+        assert not leases.claim_stage(session, stage.id)
+    assert leases.recover_stalled(queue) == []  # not stale yet: nothing requeued
