@@ -222,3 +222,10 @@ def test_runtime_error_text_is_kept_short(state: RewardState) -> None:
     with pytest.raises(RewardRuntimeError, match="KeyError") as info:
         compile_reward(code)(state)
     assert len(str(info.value)) < 400
+
+
+def test_main_block_after_the_function_is_named_plainly() -> None:
+    code = "def reward(state):\n    return 1.0, {'a': 1.0}\n\nif __name__ == '__main__':\n    print(reward(None))\n"
+    with pytest.raises(RewardCodeError, match="found an `if` block") as info:
+        compile_reward(code)
+    assert info.value.lineno == 4

@@ -58,6 +58,17 @@ for _name in ("TryStar", "Match", "AsyncFor", "AsyncWith"):
     if hasattr(ast, _name):
         _REFUSED_NODES[getattr(ast, _name)] = f"{_name} statements are not allowed in reward code"
 
+_TOP_LEVEL_NAMES: dict[type[ast.AST], str] = {
+    ast.If: "an `if` block (e.g. `if __name__ == '__main__':`)",
+    ast.For: "a `for` loop",
+    ast.While: "a `while` loop",
+    ast.Expr: "an expression (e.g. a call)",
+    ast.ClassDef: "a class",
+    ast.AsyncFunctionDef: "an `async def` (AsyncFunctionDef)",
+    ast.Try: "a `try` block",
+    ast.With: "a `with` block",
+    ast.Pass: "`pass`",
+}
 _GLOBALS: frozenset[str] = frozenset(SAFE_BUILTINS) | frozenset(MODULE_NAMES)
 _MODULE_ATTRS: dict[str, frozenset[str]] = {"math": frozenset(MATH_NAMES), "np": frozenset(NP_NAMES)}
 
@@ -131,9 +142,10 @@ def _find_reward_function(tree: ast.Module) -> ast.FunctionDef:
                 stmt.lineno,
             )
         else:
+            what = _TOP_LEVEL_NAMES.get(type(stmt), f"a {type(stmt).__name__} statement")
             raise RewardCodeError(
-                f"only `def reward(state):` may appear at the top level, found "
-                f"{type(stmt).__name__}; move the code inside reward()",
+                f"only `def reward(state):` may appear at the top level, found {what}; "
+                "move the code inside reward() or delete it (tests and examples do not belong here)",
                 stmt.lineno,
             )
     if not functions:
