@@ -4,7 +4,10 @@ boundary, live charts that miss nothing across a dropped connection, report expo
 from __future__ import annotations
 
 import re
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 from playwright.sync_api import expect
@@ -121,6 +124,25 @@ def test_live_charts_catch_up_after_the_connection_drops(trained_run):
     assert trained_run["errors"] == []
 
 
+def test_evaluation_table_in_the_papers_layout(browser, sqlite_stack, trained_run):
+    """`learningflow eval --run-id` stores the S/C/TO matrix of the run's checkpoint; the run page shows it."""
+    run_id = trained_run["id"]
+    checkpoint = Path(sqlite_stack.env["LEARNINGFLOW_DATA_DIR"]) / "checkpoints" / f"run{run_id}" / "stage2.zip"
+    cmd = [sys.executable, "-m", "learningflow.cli.main", "eval", str(checkpoint), "--run-id", str(run_id)]
+    cmd += ["-n", "1", "-s", "merging", "-d", "empty", "-d", "low", "--controller", "highway", "--processes", "1"]
+    done = subprocess.run(cmd, env=sqlite_stack.env, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
+    table = page.locator("#evaluation-section table.evaluation")
+    expect(table.locator("thead th.density")).to_have_text(["Empty", "Low density"])
+    expect(table.locator("tbody tr")).to_have_count(1)
+    expect(table.locator("tbody th")).to_have_text("Merging")
+    cells = [int(t) for t in table.locator("tbody td").all_inner_texts()]
+    assert len(cells) == 6 and cells[0] + cells[1] + cells[2] == 100 and cells[3] + cells[4] + cells[5] == 100
+
+
 def test_html_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, trained_run, tmp_path):
     run_id = trained_run["id"]
     html = sqlite_stack.http.get(f"/runs/{run_id}/report.html")
@@ -145,6 +167,7 @@ def test_html_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, tr
 
     md = sqlite_stack.http.get(f"/runs/{run_id}/report.md").text
     assert md.startswith("# Run report: live run")
+    assert "| Merging |" in md and "Empty S | C | TO |" in md  # the evaluation, as in the paper's table
     assert "## Audit trail" in md and "| auto | approve |" in md
     data = sqlite_stack.http.get(f"/runs/{run_id}/report.json").json()
     assert data["series"]["episodes"] == 30 and len(data["proposals"]) == 3

@@ -20,6 +20,7 @@ from learningflow.reports.series import run_series
 from learningflow.reports.views import (
     agent_call_view,
     audit_trail,
+    evaluation_view,
     proposal_view,
     proposals,
     run_agent_calls,
@@ -64,7 +65,7 @@ def report_data(session: Session, run_id: int) -> dict:
         "run": run_view(run),
         "series": series,
         "training_outcomes": _recent_outcomes(series, 100),
-        "evaluation": None,  # the S/C/TO evaluation matrix, once evaluations are stored
+        "evaluation": evaluation_view(session, run_id),
         "proposals": props,
         "reward_versions": versions,
         "audit": audit_trail(session, run_id),
@@ -110,11 +111,15 @@ def _asset(path: Path) -> Markup:
 def to_html(data: dict) -> str:
     """A single HTML file: plotly, the chart code, styles and data inline; opens offline."""
     static = get_settings().frontend_dir / "static"
-    return _env().get_template("report.html").render(
-        data=data,
-        plotly_js=_asset(Path(plotly.__file__).parent / "package_data" / "plotly.min.js"),
-        charts_js=_asset(static / "js" / "charts.js"),
-        css=Markup((static / "css" / "app.css").read_text(encoding="utf-8")),
+    return (
+        _env()
+        .get_template("report.html")
+        .render(
+            data=data,
+            plotly_js=_asset(Path(plotly.__file__).parent / "package_data" / "plotly.min.js"),
+            charts_js=_asset(static / "js" / "charts.js"),
+            css=Markup((static / "css" / "app.css").read_text(encoding="utf-8")),
+        )
     )
 
 

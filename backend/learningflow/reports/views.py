@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from sqlmodel import Session, select
 
-from learningflow.store.models import AgentCall, Decision, Proposal, ProposalStatus, Run, RunEvent, RunState
+from learningflow.store.models import AgentCall, Decision, Evaluation, Proposal, ProposalStatus, Run, RunEvent, RunState
 from learningflow.workflow import TERMINAL_STATES, progress, unified_diff
 
 
@@ -134,3 +134,35 @@ def audit_trail(session: Session, run_id: int) -> list[dict]:
             }
         )
     return sorted(rows, key=lambda r: r["when"])
+
+
+def evaluation_view(session: Session, run_id: int) -> dict | None:
+    """The run's latest stored S/C/TO matrix in the paper's Table I layout: a row per scenario, S/C/TO per density."""
+    from learningflow.sim.curriculum import DENSITIES
+
+    row = session.exec(select(Evaluation).where(Evaluation.run_id == run_id).order_by(Evaluation.id.desc())).first()
+    if row is None:
+        return None
+    densities = [d for d in DENSITIES if any(c["density"] == d for c in row.cells)]
+    rows = []
+    for scenario in dict.fromkeys(c["scenario"] for c in row.cells):
+        cells = {c["density"]: c for c in row.cells if c["scenario"] == scenario}
+        rows.append(
+            {
+                "scenario": scenario,
+                "cells": [
+                    {o: round(100 * cells[d][o] / cells[d]["episodes"], 1) for o in ("success", "collision", "timeout")}
+                    if d in cells and cells[d]["episodes"]
+                    else None
+                    for d in densities
+                ],
+            }
+        )
+    return {
+        "densities": densities,
+        "rows": rows,
+        "algorithm": row.algorithm,
+        "episodes_per_cell": row.episodes_per_cell,
+        "checkpoint": row.checkpoint,
+        "created_at": row.created_at.isoformat(),
+    }

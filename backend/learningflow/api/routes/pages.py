@@ -17,6 +17,7 @@ from learningflow.api.templating import templates
 from learningflow.api.views import (
     agent_call_view,
     audit_trail,
+    evaluation_view,
     latest_proposal,
     proposal_view,
     proposals,
@@ -95,6 +96,7 @@ def run_page(run_id: int, request: Request, session: SessionDep):
             "proposals": [proposal_view(p, run) for p in reversed(proposals(session, run_id))],
             "audit": audit_trail(session, run_id),
             "calls": [agent_call_view(c) for c in run_agent_calls(session, run_id)],
+            "evaluation": evaluation_view(session, run_id),
             "series_json": json.dumps(run_series(session, run_id)),
             "after": after,
         },
@@ -129,6 +131,7 @@ def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int
     chosen = [workflow.get_run(session, run_id) for run_id in runs[:8]]
     all_runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
     series = {r.id: run_series(session, r.id, max_points=600) for r in chosen}
+    evaluations = {r.id: evaluation_view(session, r.id) for r in chosen}
     return templates.TemplateResponse(
         request,
         "compare.html",
@@ -136,6 +139,7 @@ def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int
             "runs": [run_view(r) for r in chosen],
             "all_runs": all_runs,
             "chosen_ids": [r.id for r in chosen],
+            "evaluations": evaluations,
             "series_json": json.dumps({str(k): v for k, v in series.items()}),
         },
     )
