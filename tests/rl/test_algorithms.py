@@ -87,5 +87,6 @@ def test_algorithm_trains_and_resumes(tmp_path, algorithm):
 
 def test_two_env_processes(tmp_path):
     records: list = []
-    result = train_stage(spec(tmp_path / "s0.zip", episodes=4, n_envs=2), records.extend)
-    assert result.episodes == 4 and len(records) == 4 and [r.index for r in records] == [0, 1, 2, 3]
+    result = train_stage(spec(tmp_path / "s0.zip", episodes=3, n_envs=2), records.extend)
+    assert result.episodes == 3 and [r.index for r in records] == [0, 1, 2]
+    assert len({r.timestep for r in records}) == 3  # episodes of both processes, at their global timestep

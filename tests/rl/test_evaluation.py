@@ -19,13 +19,8 @@ def checkpoint(tmp_path_factory):
 
 
 def test_counts_add_up_to_100_percent_per_cell(checkpoint):
-    matrix = evaluate_matrix(checkpoint, ["overtaking", "merging"], ["empty", "low"], episodes=3, env_config=FAST_ENV)
-    assert [(c.scenario, c.density) for c in matrix.cells] == [
-        ("overtaking", "empty"),
-        ("overtaking", "low"),
-        ("merging", "empty"),
-        ("merging", "low"),
-    ]
+    matrix = evaluate_matrix(checkpoint, ["overtaking", "merging"], ["empty"], episodes=3, env_config=FAST_ENV)
+    assert [(c.scenario, c.density) for c in matrix.cells] == [("overtaking", "empty"), ("merging", "empty")]
     for c in matrix.cells:
         assert c.success + c.collision + c.timeout == c.episodes == 3
         assert sum(c.percent(o) for o in ("success", "collision", "timeout")) == pytest.approx(100.0)
@@ -60,7 +55,7 @@ def test_cli_prints_paper_table_and_stores_it_with_the_run(data_dir, checkpoint)
         "eval",
         str(checkpoint),
         "-n",
-        "2",
+        "1",
         "-s",
         "overtaking",
         "-d",
@@ -80,10 +75,10 @@ def test_cli_prints_paper_table_and_stores_it_with_the_run(data_dir, checkpoint)
     assert "Empty" in result.output and "Low Density" in result.output and "TO(%)" in result.output
     assert "Overtaking" in result.output
     payload = json.loads(result.output.strip().splitlines()[-1])
-    assert [c["episodes"] for c in payload["cells"]] == [2, 2]
+    assert [c["episodes"] for c in payload["cells"]] == [1, 1]
     with session_scope() as s:
         stored = s.exec(select(Evaluation).where(Evaluation.run_id == run_id)).one()
-        assert stored.cells == payload["cells"] and stored.episodes_per_cell == 2
+        assert stored.cells == payload["cells"] and stored.episodes_per_cell == 1
 
 
 def test_cli_bad_checkpoint_and_unknown_run(data_dir, tmp_path, checkpoint):

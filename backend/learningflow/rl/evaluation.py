@@ -90,6 +90,29 @@ def evaluate_cell(
     return CellResult(scenario, density, episodes, **counts, seconds=time.monotonic() - start)
 
 
+def matrix_jobs(
+    checkpoint: Path, scenarios: list[str], densities: list[str] | None, episodes: int, env_config: dict | None = None
+) -> list[dict]:
+    """The cells of a matrix as `evaluate_cell` keyword arguments (one task each, e.g. a Celery group)."""
+    if episodes < 1:
+        raise ValueError(f"episodes per cell must be at least 1, got {episodes}")
+    jobs = [(s, d) for s in scenarios for d in list(densities or DENSITIES)]
+    for s, d in jobs:
+        get_scenario(s)
+        CurriculumCell(density=d, motion="random")  # unknown names fail with the valid ones
+    return [
+        {
+            "checkpoint": str(checkpoint),
+            "scenario": s,
+            "density": d,
+            "episodes": episodes,
+            "seed": cell_seed(s, d),
+            "env_config": env_config,
+        }
+        for s, d in jobs
+    ]
+
+
 def evaluate_matrix(
     checkpoint: Path,
     scenarios: list[str],
@@ -98,20 +121,11 @@ def evaluate_matrix(
     processes: int | None = None,
     env_config: dict | None = None,
 ) -> EvalMatrix:
-    """Every scenario x density cell, one process each (up to `processes` at a time)."""
-    if episodes < 1:
-        raise ValueError(f"episodes per cell must be at least 1, got {episodes}")
+    """Every scenario x density cell in local processes (up to `processes` at a time)."""
     ckpt = read_checkpoint(Path(checkpoint))  # a bad file fails here, before any process starts
-    densities = list(densities or DENSITIES)
-    jobs = [(s, d) for s in scenarios for d in densities]
-    for s, d in jobs:
-        get_scenario(s)
-        CurriculumCell(density=d, motion="random")  # unknown names fail with the valid ones
+    jobs = matrix_jobs(checkpoint, scenarios, densities, episodes, env_config)
     start = time.monotonic()
     ctx = multiprocessing.get_context("forkserver")
     with ProcessPoolExecutor(max_workers=min(processes or len(jobs), len(jobs)), mp_context=ctx) as pool:
-        futures = [
-            pool.submit(evaluate_cell, str(checkpoint), s, d, episodes, cell_seed(s, d), env_config) for s, d in jobs
-        ]
-        cells = [f.result() for f in futures]
+        cells = [f.result() for f in [pool.submit(evaluate_cell, **job) for job in jobs]]
     return EvalMatrix(str(checkpoint), ckpt.state.algorithm, episodes, cells, time.monotonic() - start)

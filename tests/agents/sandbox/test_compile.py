@@ -229,3 +229,11 @@ def test_main_block_after_the_function_is_named_plainly() -> None:
     with pytest.raises(RewardCodeError, match="found an `if` block") as info:
         compile_reward(code)
     assert info.value.lineno == 4
+
+
+def test_pow_builtin_is_guarded(state: RewardState) -> None:
+    ok = compile_reward("def reward(state):\n    x = pow(state.speed, 2)\n    return x, {'x': x}\n")
+    assert ok(state)[0] == pytest.approx(state.speed**2)
+    bomb = compile_reward("def reward(state):\n    x = pow(10, 10**6)\n    return 1.0, {'x': 1.0}\n")
+    with pytest.raises(RewardRuntimeError, match="integer power"):
+        bomb(state)

@@ -242,7 +242,11 @@ def make_globals(budget: Budget) -> dict[str, Any]:
         return isinstance(obj, as_type.get(classes, classes))
 
     curated: dict[str, Any] = {name: getattr(builtins, name) for name in SAFE_BUILTINS}
-    curated.update(range=_range, round=_round, sum=_sum, isinstance=_isinstance)
+
+    def _pow(base: Any, exp: Any) -> Any:
+        return _pow_(base, exp)  # two-argument pow only: pow(a, b, mod) is not a reward's business
+
+    curated.update(range=_range, round=_round, sum=_sum, isinstance=_isinstance, pow=_pow)
     curated.update({t.__name__: wrapper for t, wrapper in copying.items()})
     return {
         "__builtins__": curated,

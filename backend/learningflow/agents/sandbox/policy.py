@@ -30,7 +30,7 @@ METHOD_NAMES: frozenset[str] = DICT_METHODS | LIST_METHODS
 SAFE_BUILTINS: tuple[str, ...] = (
     "abs", "min", "max", "sum", "len", "round", "float", "int", "bool", "str",
     "range", "enumerate", "zip", "sorted", "any", "all", "dict", "list", "tuple",
-    "isinstance", "True", "False", "None",
+    "isinstance", "pow", "True", "False", "None",
 )  # fmt: skip
 MODULE_NAMES: tuple[str, ...] = ("math", "np")
 
