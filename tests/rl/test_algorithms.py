@@ -89,4 +89,6 @@ def test_two_env_processes(tmp_path):
     records: list = []
     result = train_stage(spec(tmp_path / "s0.zip", episodes=3, n_envs=2), records.extend)
     assert result.episodes == 3 and [r.index for r in records] == [0, 1, 2]
-    assert len({r.timestep for r in records}) == 3  # episodes of both processes, at their global timestep
+    assert [r.timestep for r in records] == sorted(r.timestep for r in records) and records[
+        -1
+    ].timestep <= result.timesteps
