@@ -202,7 +202,7 @@ def test_check_env_on_every_registered_id(env_id):
 def test_nested_config_overrides_keep_scenario_defaults():
     env = make_unwrapped("merging", config={"mpc": {"solver": "ipopt"}})
     assert env.controller.config.solver == "ipopt"
-    assert env.controller.config.horizon == env.cfg.mpc.horizon == 6  # scenario default kept
+    assert env.controller.config.horizon == env.cfg.mpc.horizon == 4  # scenario default kept
     assert env.controller.config.dt == pytest.approx(env.cfg.mpc_substeps / 15)
 
 

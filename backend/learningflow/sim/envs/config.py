@@ -25,11 +25,11 @@ class ScenarioConfig(BaseModel):
     perception_distance: float = Field(150.0, gt=0)  # m, farther vehicles are not observed
     waypoint_spacing: float = Field(10.0, gt=0)  # m, between the reference waypoints
     low_level: LowLevel = "mpc"  # "highway" = highway-env's own P controllers (benchmark)
-    mpc: MPCConfig = MPCConfig(horizon=6)  # 1.2 s ahead; its dt is replaced, see mpc_substeps
+    mpc: MPCConfig = MPCConfig(horizon=4)  # 1.33 s ahead; its dt is replaced, see mpc_substeps
     # Sub-steps per MPC interval: the MPC's dt is mpc_substeps / simulation_frequency and its
     # first control is held over that interval (the zero-order hold its model assumes), so
     # the plan is applied sub-step by sub-step, never one control for a whole policy period.
-    mpc_substeps: int = Field(3, ge=1, le=10)
+    mpc_substeps: int = Field(5, ge=1, le=15)
     comfort_acc: float = Field(3.0, gt=0)  # m/s^2, slope of the reference speed profile
     fast_road: bool = True  # faster Road/RoadNetwork/IDM subclasses, results same as stock
 
