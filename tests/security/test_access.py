@@ -196,3 +196,19 @@ def test_no_password_hash_or_token_reaches_a_response(sqlite_stack):
     assert "argon2" not in listing.text and "password" not in listing.text and "token_hash" not in listing.text
     assert sqlite_stack.token not in sqlite_stack.http.get("/api/auth/tokens").text
     assert sqlite_stack.admin[1] not in (sqlite_stack.logs / "server.log").read_text()
+
+
+def test_size_limits_give_clear_errors(sqlite_stack):
+    http = sqlite_stack.http
+    before = http.get("/api/runs").json()
+    long_name = http.post("/api/runs", json={"name": "n" * 201})
+    assert long_name.status_code == 422 and "name" in long_name.text and "200" in long_name.text
+    huge = http.post(
+        "/api/runs", content=b'{"name": "' + b"x" * 1_100_000 + b'"}', headers={"Content-Type": "application/json"}
+    )
+    assert huge.status_code == 413 and "larger than" in huge.json()["detail"]
+    code = http.post("/api/proposals/1/approve", json={"reward_code": "#" * 50_001})
+    assert code.status_code == 422 and "reward_code" in code.text
+    assert http.get("/api/runs").json() == before
+    big_id = http.get("/api/runs/" + "9" * 30)
+    assert big_id.status_code == 422 and "out of range" in big_id.text

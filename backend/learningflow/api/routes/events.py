@@ -30,7 +30,7 @@ def _fetch(run_id: int, after: int) -> tuple[list[RunEvent], str]:
         return list(rows), run.state if run else RunState.failed
 
 
-@router.get("/api/runs/{run_id}/events")
+@router.get("/api/runs/{run_id}/events", response_class=EventSourceResponse)
 async def run_events(
     run_id: int,
     request: Request,

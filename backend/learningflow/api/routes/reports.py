@@ -28,18 +28,20 @@ def report_json(run_id: int, session: SessionDep) -> JSONResponse:
     return JSONResponse(export.report_data(session, run_id), headers=_name(run_id, "json"))
 
 
-@router.get("/runs/{run_id}/report.md")
+@router.get(
+    "/runs/{run_id}/report.md", response_class=PlainTextResponse, responses={200: {"content": {"text/markdown": {}}}}
+)
 def report_md(run_id: int, session: SessionDep) -> PlainTextResponse:
     text = export.to_markdown(export.report_data(session, run_id))
     return PlainTextResponse(text, media_type="text/markdown; charset=utf-8", headers=_name(run_id, "md"))
 
 
-@router.get("/runs/{run_id}/report.html")
+@router.get("/runs/{run_id}/report.html", response_class=HTMLResponse)
 def report_html(run_id: int, session: SessionDep) -> HTMLResponse:
     return HTMLResponse(export.to_html(export.report_data(session, run_id)), headers=_name(run_id, "html"))
 
 
-@router.get("/runs/{run_id}/report.pdf")
+@router.get("/runs/{run_id}/report.pdf", response_class=Response, responses={200: {"content": {"application/pdf": {}}}})
 def report_pdf(run_id: int, session: SessionDep) -> Response:
     pdf = export.to_pdf(export.to_html(export.report_data(session, run_id)))
     return Response(pdf, media_type="application/pdf", headers=_name(run_id, "pdf"))
