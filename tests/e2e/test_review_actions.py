@@ -85,7 +85,7 @@ def test_edit_with_syntax_error_blocks_then_edit_and_approve(browser, sqlite_sta
 
 
 def test_reject_needs_comment_replans_and_stale_proposal(browser, sqlite_stack):
-    run_id = new_run(sqlite_stack, total_episodes=8)
+    run_id = new_run(sqlite_stack)
     page, errors = open_run(browser, sqlite_stack, run_id)
     first_id = page.locator("#proposal").get_attribute("data-proposal-id")
 

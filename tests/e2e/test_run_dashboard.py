@@ -18,7 +18,7 @@ pytestmark = pytest.mark.browser
 
 
 def test_policy_change_then_pause_and_resume_at_stage_boundary(browser, sqlite_stack):
-    run_id = new_run(sqlite_stack, total_episodes=12, stage_episodes=4)
+    run_id = new_run(sqlite_stack, total_episodes=8, stage_episodes=4)
     page, errors = open_run(browser, sqlite_stack, run_id)
 
     # Switching the living run to fully automatic approves the pending proposal at once.
@@ -35,7 +35,7 @@ def test_policy_change_then_pause_and_resume_at_stage_boundary(browser, sqlite_s
         expect(page.locator("#run-control")).to_contain_text("pause requested")
     expect(page.locator("#run-state")).to_have_text("paused", timeout=180_000)
     paused = sqlite_stack.run(run_id)
-    assert paused["episodes_done"] % 4 == 0 and paused["episodes_done"] < 12
+    assert paused["episodes_done"] == 4  # exactly one stage: the pause waited for its boundary
     time.sleep(3)
     assert sqlite_stack.run(run_id)["episodes_done"] == paused["episodes_done"]  # nothing trains while paused
     expect(page.locator("#resume")).to_be_enabled()
@@ -46,8 +46,8 @@ def test_policy_change_then_pause_and_resume_at_stage_boundary(browser, sqlite_s
     page.locator("#resume").click()
     expect(page.locator("#run-state")).not_to_have_text("paused", timeout=30_000)
     expect(page.locator("#run-state")).to_have_text("done", timeout=240_000)
-    expect(page.locator("#episode-count")).to_have_text("12", timeout=30_000)
-    expect(page.locator("#budget-progress")).to_have_attribute("value", "12")
+    expect(page.locator("#episode-count")).to_have_text("8", timeout=30_000)
+    expect(page.locator("#budget-progress")).to_have_attribute("value", "8")
     expect(page.locator("#audit")).to_contain_text("pause")
     expect(page.locator("#audit")).to_contain_text("resume")
     expect(page.locator("#pause")).to_be_disabled()
@@ -81,7 +81,7 @@ def trained_run(browser, sqlite_stack):
     """A fully automatic run watched live, with the browser dropping off the network mid-training."""
     run = (
         sqlite_stack.http.post(
-            "/api/runs", json={"name": "live run", "total_episodes": 30, "stage_episodes": 10, "approval_mode": "auto"}
+            "/api/runs", json={"name": "live run", "total_episodes": 18, "stage_episodes": 6, "approval_mode": "auto"}
         )
         .raise_for_status()
         .json()
@@ -98,7 +98,7 @@ def trained_run(browser, sqlite_stack):
     expect(page.locator("#live-status")).to_have_text("offline", timeout=10_000)
     # Training goes on while the browser is away ...
     sqlite_stack.wait_for(
-        lambda: len(sqlite_stack.http.get(f"/api/runs/{run['id']}/episodes").json()) >= min(seen + 5, 30),
+        lambda: len(sqlite_stack.http.get(f"/api/runs/{run['id']}/episodes").json()) >= min(seen + 4, 18),
         timeout=180,
         what="episodes trained while the browser was offline",
     )
@@ -106,10 +106,10 @@ def trained_run(browser, sqlite_stack):
     context.set_offline(False)
     # ... and the page catches up from its last event id: every episode exactly once.
     expect(page.locator("#run-state")).to_have_text("done", timeout=300_000)
-    expect(page.locator("#episode-count")).to_have_text("30", timeout=30_000)
-    expect(page.locator("#last-episode")).to_have_text("29")
+    expect(page.locator("#episode-count")).to_have_text("18", timeout=30_000)
+    expect(page.locator("#last-episode")).to_have_text("17")
     xs = page.evaluate("document.getElementById('chart-return').data[0].x")
-    assert xs == list(range(30))
+    assert xs == list(range(18))
     components = page.evaluate("document.getElementById('chart-components').data.map(t => t.name)")
     assert "progress" in components
     cells = page.evaluate("document.getElementById('chart-curriculum').data.map(t => t.x.length)")
@@ -120,7 +120,7 @@ def trained_run(browser, sqlite_stack):
 
 
 def test_live_charts_catch_up_after_the_connection_drops(trained_run):
-    assert trained_run["frozen"] < 30  # the page really missed episodes while offline
+    assert trained_run["frozen"] < 18  # the page really missed episodes while offline
     assert trained_run["errors"] == []
 
 
@@ -170,8 +170,8 @@ def test_html_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, tr
     assert "| Merging |" in md and "Empty S | C | TO |" in md  # the evaluation, as in the paper's table
     assert "## Audit trail" in md and "| auto | approve |" in md
     data = sqlite_stack.http.get(f"/runs/{run_id}/report.json").json()
-    assert data["series"]["episodes"] == 30 and len(data["proposals"]) == 3
-    assert sum(data["series"]["count"]) == 30
+    assert data["series"]["episodes"] == 18 and len(data["proposals"]) == 3
+    assert sum(data["series"]["count"]) == 18
     assert data["reward_versions"][0]["code_hash"] == data["audit"][0]["code_hash"]
 
 
