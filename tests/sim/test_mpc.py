@@ -174,3 +174,31 @@ def test_env_resolves_the_mpc_every_interval_of_a_policy_step():
     steer = [a["steering"] for a in applied]
     assert len(steer) == 15 and len(set(steer)) == 15 // env.cfg.mpc_substeps
     assert steer[0] == steer[1] == steer[2]  # held over one MPC interval (zero-order hold)
+
+
+def test_solvers_are_per_thread_and_solve_in_parallel_threads():
+    import threading
+
+    from learningflow.sim.mpc.solvers import get_solver
+
+    cfg = MPCConfig()
+    main = get_solver(cfg)
+    assert get_solver(cfg) is main  # built once per thread and configuration
+    results, errors = {}, []
+
+    def drive_in_thread(name):
+        try:
+            traj, ctl = drive("sqp", (0, 0, 0, 25), lambda t, v: (LANES[1], ahead(LANES[1], v, 30),
+                                                                  25.0), 2)
+            results[name] = (traj[-1], ctl.solver is not main)
+        except Exception as exc:  # pragma: no cover - reported below
+            errors.append(exc)
+
+    threads = [threading.Thread(target=drive_in_thread, args=(i,)) for i in range(2)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    assert not errors
+    np.testing.assert_allclose(results[0][0], results[1][0])  # same answer in both threads
+    assert results[0][1] and results[1][1]  # each thread got its own solver

@@ -20,7 +20,8 @@ class RewardState:
     distance_to_goal: float = field(metadata=_var("remaining distance to the target", "m"))
     progress: float = field(metadata=_var("distance gained towards the target this step", "m"))
     lane_index: int = field(metadata=_var("index of the ego lane, 0 = leftmost"))
-    on_target_lane: bool = field(metadata=_var("ego is on the target lane"))
+    on_target_lane: bool = field(
+        metadata=_var("ego is on the target lane (always true where any lane will do)"))
     lane_changed: bool = field(metadata=_var("ego changed lane during this step"))
     front_gap: float = field(metadata=_var("gap to the leading vehicle in the ego lane (inf if none)", "m"))
     rear_gap: float = field(metadata=_var("gap to the following vehicle in the ego lane (inf if none)", "m"))

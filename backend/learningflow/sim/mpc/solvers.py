@@ -7,9 +7,9 @@ configuration and process: rebuilding per call costs 10-50x a solve.
 from __future__ import annotations
 
 import contextlib
-import functools
 import shutil
 import tempfile
+import threading
 import time
 from dataclasses import dataclass
 
@@ -117,6 +117,7 @@ class MPCSolver:
         if not self.jit:
             self._nlpsol = ca.nlpsol("mpc", plugin, nlp, opts)
         self._g = ca.Function("g", [prob.w, prob.p], [prob.g])  # feasibility check
+        self._lock = threading.Lock()  # one solve at a time per built NLP (shared memory)
         self._lam_x = np.zeros(prob.n_w)
         self._lam_g = np.zeros(prob.g.numel())
 
@@ -126,14 +127,15 @@ class MPCSolver:
         kwargs = dict(x0=w0, p=params, lbx=prob.lbw, ubx=prob.ubw, lbg=prob.lbg, ubg=prob.ubg)
         if self.cfg.solver == "ipopt":
             kwargs.update(lam_x0=self._lam_x, lam_g0=self._lam_g)
-        t0, c0 = time.perf_counter(), time.thread_time()
-        try:
-            sol = self._nlpsol(**kwargs)
-        except RuntimeError as exc:  # evaluation errors surface as exceptions in CasADi
-            return SolveResult(np.asarray(w0, float), float("inf"), False, 0,
-                               time.perf_counter() - t0, f"exception: {exc}")
-        seconds, cpu = time.perf_counter() - t0, time.thread_time() - c0
-        stats = self._nlpsol.stats()
+        with self._lock:
+            t0, c0 = time.perf_counter(), time.thread_time()
+            try:
+                sol = self._nlpsol(**kwargs)
+            except RuntimeError as exc:  # evaluation errors surface as exceptions in CasADi
+                return SolveResult(np.asarray(w0, float), float("inf"), False, 0,
+                                   time.perf_counter() - t0, f"exception: {exc}")
+            seconds, cpu = time.perf_counter() - t0, time.thread_time() - c0
+            stats = self._nlpsol.stats()
         w = np.asarray(sol["x"]).ravel()
         cost = float(sol["f"])
         status = str(stats.get("return_status", ""))
@@ -153,7 +155,18 @@ class MPCSolver:
                     and np.all(w >= prob.lbw - tol) and np.all(w <= prob.ubw + tol))
 
 
-@functools.lru_cache(maxsize=8)
+_PER_THREAD = threading.local()
+
+
 def get_solver(cfg: MPCConfig) -> MPCSolver:
-    """The process-wide built solver for a configuration (built on first use)."""
-    return MPCSolver(cfg)
+    """This thread's built solver for a configuration (built on first use, then reused).
+
+    Per thread, so that envs stepped in parallel threads (e.g. a Celery thread pool) never
+    share one CasADi memory; the lock in `MPCSolver.solve` covers any remaining sharing.
+    """
+    cache = getattr(_PER_THREAD, "solvers", None)
+    if cache is None:
+        cache = _PER_THREAD.solvers = {}
+    if cfg not in cache:
+        cache[cfg] = MPCSolver(cfg)
+    return cache[cfg]
