@@ -192,7 +192,7 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
     """One planning round for a run in the planning state; idempotent (no double proposals).
 
     A provider failure after its retries (or a broken sandbox) pauses the run with the reason in
-    run.error; the calls made so far are stored and `resume` plans again.
+    run.error; the calls made so far are stored and `control_run(..., "resume")` plans again.
     """
     with session_scope() as session:
         run = get_run(session, run_id)
@@ -394,18 +394,6 @@ def _pause(run_id: int, reason: str, calls, label: str) -> None:
         _set_state(session, run, RunState.paused, error=reason)
     events.announce(run_id)
     return None
-
-
-def resume(run_id: int, dispatcher: Dispatcher) -> Run:
-    """Take a paused run back to planning and queue a planning round (409 unless it is paused)."""
-    with session_scope() as session:
-        run = get_run(session, run_id)
-        if run.state != RunState.paused:
-            raise Conflict(f"run {run_id} is {run.state}, not paused; only a paused run can be resumed")
-        _set_state(session, run, RunState.planning)
-    events.announce(run_id)
-    dispatcher.plan(run_id)
-    return run
 
 
 def _claim_pending(session: Session, proposal_id: int, new_status: ProposalStatus) -> tuple[Proposal, Run]:

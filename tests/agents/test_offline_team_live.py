@@ -28,13 +28,13 @@ def _next_proposal(stack, run_id: int, after_id: int) -> dict:
 
 
 @pytest.mark.parametrize("scenario", ["merging", "overtaking"])
-def test_offline_team_drives_a_whole_run(sqlite_stack, scenario):
+def test_offline_team_drives_a_whole_run(agent_stack, scenario):
     body = {"scenario": scenario, "total_episodes": 2, "stage_episodes": 1, "approval_mode": "auto"}
-    run_id = sqlite_stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
-    run = sqlite_stack.wait_state(run_id, "done", "failed", "paused", timeout=240)
+    run_id = agent_stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
+    run = agent_stack.wait_state(run_id, "done", "failed", "paused", timeout=240)
     assert run["state"] == "done", run
     assert run["episodes_done"] == 2 and run["stages_done"] == 2
-    proposals = sqlite_stack.http.get(f"/api/runs/{run_id}/proposals").raise_for_status().json()
+    proposals = agent_stack.http.get(f"/api/runs/{run_id}/proposals").raise_for_status().json()
     assert [p["status"] for p in proposals] == ["approved", "approved"]
     assert all("no LLM" in p["team_label"] for p in proposals)
     assert all(f"{scenario.capitalize()} reward" in p["reward_code"] for p in proposals)
@@ -42,7 +42,7 @@ def test_offline_team_drives_a_whole_run(sqlite_stack, scenario):
     assert first["curriculum_cell"] == "empty/normal"
     assert "No training yet" in first["curriculum_analysis"]
     assert "over 1 episodes" in second["curriculum_analysis"]  # the second round read the first stage
-    calls = _calls(sqlite_stack, second["id"])
+    calls = _calls(agent_stack, second["id"])
     assert [c["role"] for c in calls] == [
         "curriculum_analysis",
         "curriculum_generation",
@@ -55,23 +55,23 @@ def test_offline_team_drives_a_whole_run(sqlite_stack, scenario):
     assert "Reward code history R_hist (1 version(s)" in calls[3]["prompt"]
 
 
-def test_reviewer_edit_and_rejection_reach_the_next_round(sqlite_stack):
+def test_reviewer_edit_and_rejection_reach_the_next_round(agent_stack):
     body = {"scenario": "merging", "total_episodes": 2, "stage_episodes": 1}
-    run_id = sqlite_stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
-    first = sqlite_stack.wait_for(
-        lambda: (p := sqlite_stack.run(run_id)["latest_proposal"]) and p["status"] == "pending" and p,
+    run_id = agent_stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
+    first = agent_stack.wait_for(
+        lambda: (p := agent_stack.run(run_id)["latest_proposal"]) and p["status"] == "pending" and p,
         what="the first proposal",
     )
     edited, n = re.subn(r"success = [0-9.]+ if", "success = 123.5 if", first["reward_code"])
     assert n == 1
     comment = "Success must outweigh the headway penalties more clearly."
-    sqlite_stack.http.post(
+    agent_stack.http.post(
         f"/api/proposals/{first['id']}/approve", json={"reward_code": edited, "comment": comment}
     ).raise_for_status()
-    second = _next_proposal(sqlite_stack, run_id, first["id"])
-    reviewer = sqlite_stack.run(run_id)["decisions"][0]["actor"]
+    second = _next_proposal(agent_stack, run_id, first["id"])
+    reviewer = agent_stack.run(run_id)["decisions"][0]["actor"]
 
-    prompts = {c["role"]: c["prompt"] for c in _calls(sqlite_stack, second["id"])}
+    prompts = {c["role"]: c["prompt"] for c in _calls(agent_stack, second["id"])}
     for prompt in prompts.values():
         assert f"- {reviewer} (edit_approve, edited the code, stage 0): {comment}" in prompt
         assert "+    success = 123.5 if state.success else 0.0" in prompt  # the edit itself, as a diff
@@ -80,8 +80,8 @@ def test_reviewer_edit_and_rejection_reach_the_next_round(sqlite_stack):
     assert f"edited by reviewer {reviewer}" in second["reward_analysis"]
 
     rejection = "Stay on empty roads one more stage."
-    sqlite_stack.http.post(f"/api/proposals/{second['id']}/reject", json={"comment": rejection}).raise_for_status()
-    third = _next_proposal(sqlite_stack, run_id, second["id"])
-    prompts = [c["prompt"] for c in _calls(sqlite_stack, third["id"])]
+    agent_stack.http.post(f"/api/proposals/{second['id']}/reject", json={"comment": rejection}).raise_for_status()
+    third = _next_proposal(agent_stack, run_id, second["id"])
+    prompts = [c["prompt"] for c in _calls(agent_stack, third["id"])]
     assert prompts and all(f"- {reviewer} (reject, stage 1): {rejection}" in p for p in prompts)
     assert rejection in third["curriculum_analysis"]  # the rule-based analysis quotes it too

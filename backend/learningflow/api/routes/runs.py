@@ -6,7 +6,7 @@ from fastapi import APIRouter
 from sqlmodel import select
 
 from learningflow import workflow
-from learningflow.api.deps import DispatcherDep, SessionDep
+from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
 from learningflow.api.views import decision_view, decisions, latest_proposal, proposal_view, run_view
 from learningflow.schemas import RunCreate
 from learningflow.store.models import Episode, Proposal, Run
@@ -36,9 +36,9 @@ def read_run(run_id: int, session: SessionDep) -> dict:
 
 
 @router.post("/{run_id}/resume")
-def resume_run(run_id: int, dispatcher: DispatcherDep) -> dict:
-    """Take a paused run (e.g. the LLM provider was unreachable) back to planning."""
-    return run_view(workflow.resume(run_id, dispatcher))
+def resume_run(run_id: int, actor: ActorDep, dispatcher: DispatcherDep) -> dict:
+    """Resume a paused run (e.g. after the LLM provider was unreachable); same as control action "resume"."""
+    return run_view(workflow.control_run(run_id, "resume", actor, dispatcher))
 
 
 @router.get("/{run_id}/proposals")

@@ -1,0 +1,37 @@
+"""One live stack for the agent-team tests (package scope), its worker pointed at a local OpenAI test server."""
+
+from __future__ import annotations
+
+import pytest
+
+from tests.support.openai_server import OpenAITestServer
+from tests.support.stack import running_stack
+
+LLM_KEY_ENV = "LF_TEST_LLM_KEY"
+LLM_KEY = "sk-test-5d1e9b-agent-team-never-store-me"
+LLM_TIMEOUT_S = 1.0  # s per HTTP attempt of the worker's LLM calls
+
+
+@pytest.fixture(scope="package")
+def llm_server():
+    """The OpenAI-compatible server in this process; tests script it through the `server` fixture."""
+    with OpenAITestServer() as server:
+        yield server
+
+
+@pytest.fixture(scope="package")
+def agent_stack(tmp_path_factory, llm_server):
+    """Worker + web server on SQLite; the "openai" team reaches `llm_server` with a test key."""
+    env = {
+        "LEARNINGFLOW_LLM_BASE_URL": llm_server.base_url,
+        "LEARNINGFLOW_LLM_MODEL": "test-model",
+        "LEARNINGFLOW_LLM_API_KEY_ENV": LLM_KEY_ENV,
+        LLM_KEY_ENV: LLM_KEY,
+        "LEARNINGFLOW_LLM_TIMEOUT_S": str(LLM_TIMEOUT_S),
+        "LEARNINGFLOW_LLM_MAX_RETRIES": "1",
+        "LEARNINGFLOW_LLM_BACKOFF_INITIAL_S": "0.01",
+        "LEARNINGFLOW_LLM_BACKOFF_MAX_S": "0.05",
+        "LEARNINGFLOW_LLM_PRICES": '{"test-model": {"prompt_per_1k": 0.5, "completion_per_1k": 1.5}}',
+    }
+    with running_stack(tmp_path_factory.mktemp("agent-team"), env) as stack:
+        yield stack
