@@ -110,7 +110,13 @@ def test_reject_needs_comment_replans_and_stale_proposal(browser, sqlite_stack):
     prompt = sqlite_stack.http.get(f"/api/agent-calls/{replanned[0]['id']}").json()["prompt"]
     assert "prefer a denser cell next" in prompt
     expect(page.locator("#audit")).to_contain_text("prefer a denser cell next", timeout=30_000)
-    expect(page.locator("#agent-calls")).to_have_count(1)
+    # The agent call log: role, provider, latency, tokens, cost; prompt and response open on demand.
+    calls_table = page.locator("#agent-calls")
+    expect(calls_table.locator("thead")).to_contain_text("Tokens (in/out)")
+    expect(calls_table.locator("tbody tr").first).to_contain_text("ms")
+    calls_table.locator("details.call summary").first.click()
+    expect(calls_table.locator("details.call .call-text h4").first).to_have_text("Prompt")
+    expect(calls_table.locator("details.call .call-text pre").first).not_to_be_empty()
 
     # A second reviewer has the proposal open; the run is stopped meanwhile: the proposal goes stale.
     other = browser.new_page(viewport={"width": 1280, "height": 900})

@@ -94,6 +94,11 @@ def trained_run(browser, sqlite_stack):
     page.goto(f"{sqlite_stack.base_url}/runs/{run['id']}")
     expect(page.locator("#episode-count")).not_to_have_text("0", timeout=180_000)
     seen = int(page.locator("#episode-count").inner_text())
+    expect(page.locator("#last-update")).not_to_have_text("—")
+    expect(page.locator("#live-status")).to_have_text("live")
+    if seen < 6:  # still in the first stage: its progress bar and the ETA are live
+        expect(page.locator("#stage-progress")).to_have_attribute("max", "6")
+        expect(page.locator("#eta")).to_contain_text("ETA")
     context.set_offline(True)
     expect(page.locator("#live-status")).to_have_text("offline", timeout=10_000)
     # Training goes on while the browser is away ...

@@ -10,6 +10,7 @@ app = typer.Typer(help="Benchmarks: print a table; with --json the last line is 
 
 # name -> module with `run(json_output: bool) -> dict`
 BENCHMARKS = {
+    "page": "learningflow.reports.bench",  # run page of a 200k-episode run (run_page_ms_200k)
     "sim": "learningflow.cli.bench_sim",
     "sandbox": "learningflow.cli.bench_sandbox",
     "train": "learningflow.cli.bench_train",

@@ -136,5 +136,12 @@ def run_page_ms_200k() -> float:
     return measure_run_page()["run_page_ms_200k"]
 
 
-if __name__ == "__main__":
-    print(json.dumps(measure_run_page()))
+def run(json_output: bool = False) -> dict:
+    """`learningflow bench page`: the measurement as a table, or one flat JSON line with --json."""
+    result = measure_run_page()
+    if json_output:
+        print(json.dumps(result))
+    else:
+        for key, value in result.items():
+            print(f"{key:32} {value}")
+    return result
