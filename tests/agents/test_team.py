@@ -107,10 +107,22 @@ def test_k_candidates_are_ranked_and_the_best_proposed():
     draft = plan_proposal(
         _ctx(reward_candidates=3, max_reasks=1), ProviderTeam(ReplayProvider(_transcript(*texts, roles=roles))), ranker
     )
-    assert seen == [(3, "medium/normal")]
+    assert seen == [(2, "medium/normal")]  # candidates 0 and 2 are the same program
     assert [c.rank for c in draft.candidates] == [2, 1, 3]  # equal scores: the earlier candidate first
     assert draft.reward_code == draft.candidates[1].code and "0.1 * state.progress" in draft.reward_code
     assert draft.candidates[1].error == "" and all(c.evaluation for c in draft.candidates)
+
+
+def test_identical_candidates_are_evaluated_once():
+    seen = []
+
+    def ranker(codes, cell):
+        seen.append(list(codes))
+        return [{"score": 0.5, "episodes": 1} for _ in codes]
+
+    draft = plan_proposal(_ctx(reward_candidates=3), OfflineTeam(), ranker)
+    assert len(seen) == 1 and len(seen[0]) == 1  # the rule-based team answers the same program three times
+    assert [c.rank for c in draft.candidates] == [1, 2, 3] and draft.reward_code == draft.candidates[0].code
 
 
 def test_registry_names_teams_and_labels_the_offline_one():

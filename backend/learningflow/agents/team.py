@@ -229,16 +229,17 @@ def rank_candidates(candidates: list[RewardCandidate], cell: str, ranker: Ranker
     valid = [c for c in candidates if not c.error]
     if len(valid) < 2 or ranker is None:
         return
+    unique = list(dict.fromkeys(c.code for c in valid))  # identical programs are evaluated once
     try:
-        evaluations = ranker([c.code for c in valid], cell)
+        by_code = dict(zip(unique, ranker(unique, cell), strict=True))
     except Exception as exc:
         raise PlanningPaused(
             f"the short evaluation ranking the reward candidates failed (not the reward code's fault): "
             f"{type(exc).__name__}: {exc}. Nothing is lost; fix the cause and resume the run.",
             calls,
         ) from exc
-    for candidate, evaluation in zip(valid, evaluations, strict=True):
-        candidate.evaluation = evaluation
+    for candidate in valid:
+        candidate.evaluation = evaluation = dict(by_code[candidate.code])
         if evaluation.get("score") is None:
             candidate.error = f"reward: failed during the short evaluation: {evaluation.get('error', 'no score')}"
     ranked = sorted((c for c in valid if not c.error), key=lambda c: (-c.evaluation["score"], c.index))
