@@ -127,3 +127,12 @@ def test_first_round_reflections_say_there_is_no_history():
     empty = Memory(scenario="merging")
     assert "No training has happened yet" in _render("reward_reflection.j2", _shared("merging", empty))
     assert "No training has happened yet" in _render("curriculum_reflection.j2", _shared("merging", empty))
+
+
+def test_reflections_stay_bounded_on_long_runs():
+    base = _memory("merging").stages[0]
+    stages = [StageSummary(**{**base.__dict__, "index": i}) for i in range(8)]
+    reward = _render("reward_reflection.j2", _shared("merging", Memory(scenario="merging", stages=stages)))
+    coarse, fine = reward.split("Fine:")
+    assert all(f"- stage {i} on empty/normal" in coarse for i in range(8))  # the whole history, coarse
+    assert "last 5 stages" in fine and "- stage 2:" not in fine and "- stage 3:" in fine
