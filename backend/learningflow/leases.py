@@ -29,7 +29,7 @@ class LeaseSettings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="LEARNINGFLOW_", extra="ignore")
 
     stage_lease_s: float = Field(default=60.0, gt=0)  # s without a heartbeat before a stage is rerun
-    plan_lease_s: float = Field(default=900.0, gt=0)  # s a run may sit in planning before it is re-queued
+    plan_lease_s: float = Field(default=300.0, gt=0)  # s in planning (or a stage queued) before re-queueing
 
 
 def lease_settings() -> LeaseSettings:

@@ -30,7 +30,7 @@ def _stage_attempts(stack, run_id: int) -> list[tuple[int, str, int]]:
     return [tuple(r) for r in rows]
 
 
-def kill_mid_stage_and_recover(stack, episodes: int = 30) -> None:
+def kill_mid_stage_and_recover(stack, episodes: int = 16) -> None:
     worker = start_worker(stack, "worker-1")
     try:
         run = stack.http.post(

@@ -2,12 +2,26 @@
 
 from __future__ import annotations
 
+import logging
+
 from learningflow_worker.app import celery_app
+
+log = logging.getLogger(__name__)
 
 
 class CeleryDispatcher:
+    """The decision is already committed when this runs; a broker outage must not turn it into an error.
+    What could not be sent is queued again by the workers' recovery sweep (learningflow.leases)."""
+
     def plan(self, run_id: int) -> None:
-        celery_app.send_task("learningflow.plan", args=[run_id])
+        self._send("learningflow.plan", [run_id])
 
     def train(self, run_id: int, stage_index: int) -> None:
-        celery_app.send_task("learningflow.train", args=[run_id, stage_index])
+        self._send("learningflow.train", [run_id, stage_index])
+
+    @staticmethod
+    def _send(name: str, args: list) -> None:
+        try:
+            celery_app.send_task(name, args=args, retry=True, retry_policy={"max_retries": 2, "interval_start": 0.2})
+        except Exception as exc:  # broker down: the sweep requeues it once the broker is back
+            log.warning("broker unavailable, %s%s not sent now (the recovery sweep will): %s", name, args, exc)

@@ -144,7 +144,8 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
     recorder.solver.solve = recorder._solve  # unwrap
 
     out: dict = {"rounds": rounds, "steps_per_round": steps, "cell": HIGH,
-                 "jit": bool(by["merging_mpc"].env.controller.solver.jit)}
+                 "jit_sqp": bool(by["merging_mpc"].env.controller.solver.jit),
+                 "jit_ipopt": bool(by["merging_ipopt"].env.controller.solver.jit)}
     for s in subjects:
         out[f"steps_per_s_{s.name}"] = round(s.rate, 2)
         out[f"cpu_steps_per_s_{s.name}"] = round(s.cpu_rate, 2)

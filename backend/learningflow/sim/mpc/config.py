@@ -49,5 +49,8 @@ class MPCConfig(BaseModel):
     weights: MPCWeights = MPCWeights()
     bounds: MPCBounds = MPCBounds()
     max_iter: int = Field(30, ge=1)  # solver iterations before a solve counts as failed
-    jit: bool = True  # compile the NLP functions when a C compiler is present
+    # Compile the NLP functions with CasADi's jit when a C compiler is present. None = auto:
+    # IPOPT only (measured ~20% faster at horizon 10, no change at 4; the SQP's time is in
+    # the solver itself, jit changed nothing, and the build briefly changes the process cwd).
+    jit: bool | None = None
     brake_decel: float = Field(4.0, gt=0)  # m/s^2, deceleration of the safe fallback command

@@ -103,10 +103,13 @@ class MPCSolver:
         prob = self.problem
         nlp = {"x": prob.w, "p": prob.p, "f": prob.f, "g": prob.g}
         opts = _ipopt_options(cfg) if cfg.solver == "ipopt" else _sqp_options(cfg, prob)
-        self.jit = bool(cfg.jit and compiler_available())
+        want_jit = cfg.jit if cfg.jit is not None else cfg.solver == "ipopt"
+        self.jit = bool(want_jit and compiler_available())
         plugin = "ipopt" if cfg.solver == "ipopt" else "sqpmethod"
         if self.jit:
-            # CasADi writes the generated C source into the cwd: build inside a private temp dir.
+            # CasADi writes the generated C source into the cwd (its name may not hold a path):
+            # build inside a private temp dir. chdir is process-wide, so this runs once per
+            # thread and configuration only (get_solver caches).
             directory = tempfile.mkdtemp(prefix="lf-casadi-jit-")
             try:
                 with contextlib.chdir(directory):
