@@ -77,6 +77,7 @@ def test_edited_code_that_does_not_compile_is_rejected_with_the_reason(stack):
     response = stack.http.post(
         f"/api/proposals/{proposal['id']}/approve", json={"reward_code": "def reward(state):\n    return (\n"}
     )
-    assert response.status_code == 400
+    assert response.status_code == 422
     assert "edited reward code is rejected" in response.json()["detail"]
+    assert response.json()["errors"][0]["line"] == 2  # the line the editor marks
     assert _snapshot(stack, run["id"]) == before

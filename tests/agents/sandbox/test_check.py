@@ -98,9 +98,10 @@ def test_sandbox_that_cannot_start_is_an_environment_error(
 
 
 def test_child_that_cannot_import_is_an_environment_error(
-    states: list[RewardState], monkeypatch: pytest.MonkeyPatch, tmp_path: Path
+    states: list[RewardState], monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    monkeypatch.setattr(check_module, "_PACKAGE_ROOT", tmp_path)
+    # An interpreter that exits at once stands for a child whose imports fail (works installed or not).
+    monkeypatch.setattr(check_module.sys, "executable", "/bin/false")
     with pytest.raises(SandboxEnvironmentError, match="did not start"):
         check_reward(default_reward_code("merging"), "merging", states)
 
