@@ -241,3 +241,13 @@ def test_sample_positions_keeps_gaps_and_fails_clearly():
         assert np.all(np.diff(x) >= 20.0 - 1e-9) and x[0] >= 0 and x[-1] <= 100
     with pytest.raises(ValueError, match="do not fit"):
         sample_positions(rng, 6, 0.0, 50.0, 20.0)
+
+
+def test_per_substep_resolving_also_drives_the_scripted_merge():
+    """mpc_substeps=1 re-solves at every simulation sub-step (15 solves per policy step)."""
+    env = make_env("merging", cell="empty/normal",
+                   config={"mpc_substeps": 1, "mpc": {"horizon": 15}})
+    infos, _ = run_episode(env, merge, 0)
+    assert infos[-1]["outcome"] == "success"
+    stats = env.unwrapped.controller.stats
+    assert stats.solves >= 15 * len(infos) and stats.fallbacks == 0
