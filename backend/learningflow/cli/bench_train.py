@@ -27,13 +27,23 @@ TIMESTEPS = 768  # 6 PPO rollouts of 128 steps with one env, 3 with two
 EVAL_EPISODES = 3  # per cell, 2 scenarios x 4 densities
 
 
-def _rate(env, settings: AlgoSettings) -> tuple[float, object]:
+def _cpu_seconds(env) -> float:
+    """CPU time of this process and of the env processes (Linux /proc), to see what the machine gave us."""
+    total = time.process_time()
+    for proc in getattr(env, "processes", []):
+        fields = Path(f"/proc/{proc.pid}/stat").read_text().rsplit(")", 1)[1].split()
+        total += (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")  # utime + stime
+    return total
+
+
+def _rate(env, settings: AlgoSettings) -> tuple[float, float, object]:
+    """Timesteps/s of `learn`, and the cores it used on average (CPU seconds / wall seconds)."""
     model = build_model(settings, env, seed=0)
     model.learn(settings.n_steps * env.num_envs)  # warm-up: first resets, first update
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), _cpu_seconds(env)
     model.learn(TIMESTEPS, reset_num_timesteps=False)
-    rate = TIMESTEPS / (time.perf_counter() - t0)
-    return rate, model
+    wall = time.perf_counter() - t0
+    return TIMESTEPS / wall, (_cpu_seconds(env) - c0) / wall, model
 
 
 def _stock_rate(settings: AlgoSettings) -> float:
@@ -68,12 +78,12 @@ def _stock_rate(settings: AlgoSettings) -> float:
 def run(json_output: bool = False) -> dict:
     torch.set_num_threads(1)
     settings = AlgoSettings()  # the paper's PPO
-    rates = {}
+    rates, cores = {}, {}
     model = None
     for n in (1, 2):
         env = build_vec_env("overtaking", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=n)
         try:
-            rates[n], trained = _rate(env, settings)
+            rates[n], cores[n], trained = _rate(env, settings)
             model = model or trained
         finally:
             env.close()
@@ -88,6 +98,8 @@ def run(json_output: bool = False) -> dict:
         "ppo_stock_highway_fast_1env_steps_s": round(stock, 1),
         "scaling_2v1": round(rates[2] / rates[1], 2),
         "ratio_vs_stock": round(rates[1] / stock, 2),
+        "cores_used_1env": round(cores[1], 2),
+        "cores_used_2env": round(cores[2], 2),
         "eval_episodes_s": round(matrix.episodes_per_second, 2),
         "eval_episodes": sum(c.episodes for c in matrix.cells),
         "timesteps": TIMESTEPS,
