@@ -14,7 +14,8 @@ def broker_config(settings: Settings) -> dict:
         return {"broker_url": settings.redis_url, "broker_transport_options": {"visibility_timeout": 6 * 3600}}
     queue = settings.broker_dir / "queue"
     processed = settings.broker_dir / "processed"
-    for folder in (queue, processed):
+    control = settings.broker_dir / "control"  # exchange tables; kombu's default is the working directory
+    for folder in (queue, processed, control):
         folder.mkdir(parents=True, exist_ok=True)
     return {
         "broker_url": "filesystem://",
@@ -23,6 +24,7 @@ def broker_config(settings: Settings) -> dict:
             "data_folder_in": str(queue),
             "data_folder_out": str(queue),
             "processed_folder": str(processed),
+            "control_folder": str(control),
             "store_processed": False,
             "polling_interval": 0.2,  # s
         },
