@@ -30,6 +30,12 @@ def test_train_vanilla_headless(data_dir, monkeypatch):
         assert len(s.exec(select(Episode)).all()) == 2
         last = s.exec(select(Checkpoint).where(Checkpoint.stage_index == 1)).one()
         assert f"final checkpoint: {last.path}" in result.output.replace("\n", "")
+    # the run's latest checkpoint is the default of `eval --run-id`, and the matrix is kept with the run
+    evaluated = CliRunner().invoke(
+        app, ["eval", "--run-id", "1", "-n", "1", "-s", "overtaking", "-d", "empty", "--controller", "highway"]
+    )
+    assert evaluated.exit_code == 0, evaluated.output
+    assert "stored as evaluation 1 of run 1" in evaluated.output
 
 
 def test_train_bad_options_are_clear(data_dir):

@@ -40,13 +40,19 @@ def matrix_table(matrix: EvalMatrix, title: str = "") -> Table:
     return table
 
 
-def _check_run(run_id: int) -> None:
+def _check_run(run_id: int) -> Path | None:
+    """The run must exist; returns its latest checkpoint, if any."""
+    from sqlmodel import col, select
+
     from learningflow.store.db import session_scope
-    from learningflow.store.models import Run
+    from learningflow.store.models import Checkpoint, Run
 
     with session_scope() as session:
         if session.get(Run, run_id) is None:
             raise typer.BadParameter(f"run {run_id} does not exist", param_hint="--run-id")
+        query = select(Checkpoint).where(Checkpoint.run_id == run_id).order_by(col(Checkpoint.stage_index).desc())
+        latest = session.exec(query).first()
+        return Path(latest.path) if latest else None
 
 
 def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:
@@ -72,8 +78,12 @@ def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:
 
 def evaluate(
     checkpoint: Annotated[
-        Path, typer.Argument(help="Checkpoint file written by a stage (DATA_DIR/checkpoints/runN/stageK.zip).")
-    ],
+        Path | None,
+        typer.Argument(
+            help="Checkpoint file written by a stage (DATA_DIR/checkpoints/runN/stageK.zip); "
+            "omit it with --run-id to take that run's latest checkpoint."
+        ),
+    ] = None,
     episodes: Annotated[
         int, typer.Option("--episodes", "-n", min=1, help="Episodes per cell (the paper uses 100).")
     ] = 100,
@@ -88,7 +98,10 @@ def evaluate(
     if controller not in ("mpc", "highway"):
         raise typer.BadParameter("use mpc or highway", param_hint="--controller")
     if run_id is not None:
-        _check_run(run_id)  # before the work, not after
+        latest = _check_run(run_id)  # before the work, not after
+        checkpoint = checkpoint or latest
+    if checkpoint is None:
+        raise typer.BadParameter("give a CHECKPOINT file, or --run-id to use the run's latest one")
     try:
         matrix = evaluate_matrix(
             checkpoint,
