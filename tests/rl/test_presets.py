@@ -106,3 +106,32 @@ def test_every_preset_is_listed():
         "autoreward_iter0",
         "autoreward_iter5",
     }
+
+
+def test_corrupt_checkpoint_fails_the_stage_clearly_and_keeps_earlier_work(data_dir, monkeypatch):
+    from learningflow import workflow
+    from learningflow.cli.train import LocalDispatcher
+    from learningflow.rl.checkpoint import CheckpointError
+    from learningflow.schemas import RunCreate
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Checkpoint, Episode, Run
+
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
+    dispatcher = LocalDispatcher()
+    data = RunCreate(scenario="overtaking", method="vanilla", total_episodes=2, stage_episodes=1, approval_mode="auto")
+    run_id = workflow.create_run(data, dispatcher).id
+    while dispatcher.tasks[0] != ("train", run_id, 1):  # run everything up to stage 1's training
+        kind, *args = dispatcher.tasks.popleft()
+        (workflow.plan if kind == "plan" else workflow.run_stage)(*args, dispatcher)
+    with session_scope() as s:
+        ckpt = s.exec(select(Checkpoint).where(Checkpoint.run_id == run_id)).one()
+        path, sha = ckpt.path, ckpt.sha256
+    with open(path, "r+b") as fh:  # damage the stage-0 checkpoint on disk
+        fh.truncate(100)
+    with pytest.raises(CheckpointError):
+        dispatcher.drain()
+    with session_scope() as s:
+        run = s.get(Run, run_id)
+        assert run.state == "failed" and "stage 1 failed: CheckpointError" in run.error and path in run.error
+        assert len(s.exec(select(Episode).where(Episode.run_id == run_id)).all()) == 1  # stage 0 kept
+        assert s.exec(select(Checkpoint).where(Checkpoint.run_id == run_id)).one().sha256 == sha
