@@ -203,6 +203,17 @@ def test_k_reward_candidates_are_checked_and_ranked(agent_stack, server):
     assert (best["evaluation"]["score"], -best["index"]) >= (worse["evaluation"]["score"], -worse["index"])
 
 
+def test_replay_team_reruns_a_recorded_round(agent_stack, server):
+    run = _settled(agent_stack, _start(agent_stack, agent_team="replay"))
+    proposal = run["latest_proposal"]
+    assert proposal["status"] == "pending" and proposal["team_label"] == "LLM team (replay: test-model)"
+    assert proposal["curriculum_cell"] == "medium/normal" and "def reward(state):" in proposal["reward_code"]
+    calls = _calls(agent_stack, proposal_id=proposal["id"])
+    assert [c["provider"] for c in calls] == ["replay"] * 4 and calls[-1]["model"] == "recorded-model"
+    assert all(c["prompt"].startswith("You are the") for c in calls)  # prompts rendered afresh, not replayed
+    assert server.requests == []  # no HTTP call: the transcript answered
+
+
 def test_the_api_key_never_reaches_the_database_or_logs(agent_stack, server):
     data_dir = agent_stack.env["LEARNINGFLOW_DATA_DIR"]
     from pathlib import Path
