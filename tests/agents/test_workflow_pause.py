@@ -1,0 +1,43 @@
+"""Planning in-process on a fresh database: bad LLM settings pause the run with a reason, resume re-plans."""
+
+from __future__ import annotations
+
+from learningflow import workflow
+from learningflow.schemas import RunCreate
+from learningflow.store.db import session_scope
+from learningflow.store.models import AgentCall, RunState
+from sqlmodel import select
+
+
+class Queue:
+    """The Dispatcher protocol as a list: what would go to Celery."""
+
+    def __init__(self):
+        self.sent: list[tuple] = []
+
+    def plan(self, run_id: int) -> None:
+        self.sent.append(("plan", run_id))
+
+    def train(self, run_id: int, stage_index: int) -> None:
+        self.sent.append(("train", run_id, stage_index))
+
+
+def test_bad_llm_settings_pause_the_run_and_resume_plans_again(data_dir, monkeypatch):
+    queue = Queue()
+    monkeypatch.setenv("LEARNINGFLOW_LLM_BASE_URL", "ftp://models.example")
+    run = workflow.create_run(RunCreate(agent_team="openai", total_episodes=2, stage_episodes=1), queue)
+    assert workflow.plan(run.id, queue) is None
+    with session_scope() as session:
+        paused = workflow.get_run(session, run.id)
+        assert paused.state == RunState.paused
+        assert (
+            "agent team 'openai' cannot be set up" in paused.error and "base_url must start with http" in paused.error
+        )
+        assert session.exec(select(AgentCall)).all() == []
+
+    monkeypatch.delenv("LEARNINGFLOW_LLM_BASE_URL")
+    workflow.control_run(run.id, "resume", "dana", queue)
+    assert queue.sent[-1] == ("plan", run.id)
+    with session_scope() as session:
+        resumed = workflow.get_run(session, run.id)
+        assert (resumed.state, resumed.error) == (RunState.planning, "")
