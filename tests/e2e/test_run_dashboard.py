@@ -180,6 +180,32 @@ def test_html_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, tr
     assert data["reward_versions"][0]["code_hash"] == data["audit"][0]["code_hash"]
 
 
+def test_episode_replay_of_a_stage_checkpoint(browser, sqlite_stack, trained_run):
+    run_id = trained_run["id"]
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
+    page.select_option("#replay-stage", "2")
+    page.locator("#replay-record").click()
+    canvas = page.locator("#replay-canvas")
+    expect(canvas).to_have_attribute("data-frame", "0", timeout=120_000)
+    replays = sqlite_stack.http.get(f"/api/runs/{run_id}/replays").json()
+    assert len(replays) == 1 and replays[0]["stage_index"] == 2 and replays[0]["frames"] >= 2
+    frames = replays[0]["frames"]
+    page.locator("#replay-play").click()  # the animation runs through the frames
+    expect(canvas).not_to_have_attribute("data-frame", "0", timeout=10_000)
+    page.locator("#replay-slider").fill(str(frames - 1))
+    expect(page.locator("#replay-frame")).to_contain_text(replays[0]["outcome"])
+    data = sqlite_stack.http.get(f"/api/replays/{replays[0]['id']}").json()["data"]
+    assert data["lanes"] and all(len(f["ego"]) == 4 for f in data["frames"])
+    bad = sqlite_stack.http.post(f"/api/runs/{run_id}/replays", json={"cell": "nowhere/fast"})
+    assert bad.status_code == 400 and "valid cells" in bad.json()["detail"]
+    shoot(page, "replay.png")
+    assert errors == []
+
+
 def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run):
     other = (
         sqlite_stack.http.post(

@@ -152,6 +152,20 @@ class EpisodeRollup(SQLModel, table=True):
     sums: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))
 
 
+class Replay(SQLModel, table=True):
+    """One episode of a stage's checkpoint, recorded frame by frame for the bird's-eye replay."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    stage_index: int
+    cell: str = Field(max_length=50)
+    seed: int = 0
+    outcome: str = Field(max_length=10)
+    frames: int = 0
+    data: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))  # lanes, frames, vehicle size
+    created_at: datetime = Field(default_factory=utcnow)
+
+
 class AgentCall(SQLModel, table=True):
     id: int | None = Field(default=None, primary_key=True)
     run_id: int = Field(foreign_key="run.id", index=True)

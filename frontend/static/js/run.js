@@ -21,7 +21,8 @@
     drawPending = true;
     setTimeout(() => {
       drawPending = false;
-      if (window.LFCharts.draw(series, IDS)) $("episodes-empty").hidden = true;
+      if (series.bin.length) { $("charts").hidden = false; $("episodes-empty").hidden = true; }
+      window.LFCharts.draw(series, IDS);
       $("episode-count").textContent = String(series.episodes);
       $("last-episode").textContent = series.last_index >= 0 ? String(series.last_index) : "—";
       $("series-note").textContent = series.width > 1
@@ -91,15 +92,14 @@
     if (focused && $(focused)) $(focused).focus();
   }
 
-  async function refreshAudit() {
+  async function refreshAudit() { // audit trail, proposal list and agent call log, from the server-rendered page
     const res = await fetch(`/runs/${runId}`);
     if (!res.ok) return;
     const doc = new DOMParser().parseFromString(await res.text(), "text/html");
-    for (const id of ["audit", "proposals"]) {
+    for (const id of ["audit-box", "proposals-box", "calls-box"]) {
       const fresh = doc.getElementById(id);
       const old = $(id);
-      if (fresh && old) old.replaceWith(fresh);
-      else if (fresh) location.reload();
+      if (fresh && old && fresh.innerHTML !== old.innerHTML) old.replaceWith(fresh);
     }
   }
 
@@ -166,7 +166,7 @@
       scheduleDraw(); drawProgress(); stamp();
     });
     source.addEventListener("state", (ev) => { track(ev); setState(JSON.parse(ev.data)); stamp(); });
-    source.addEventListener("proposal", (ev) => { track(ev); refreshProposal(); stamp(); });
+    source.addEventListener("proposal", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
     source.addEventListener("decision", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
     source.addEventListener("control", (ev) => { track(ev); refreshAudit(); refreshProposal(); stamp(); });
     source.addEventListener("end", () => { source.close(); source = null; live("run ended", ""); refreshProposal(); });

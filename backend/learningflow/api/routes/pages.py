@@ -13,6 +13,7 @@ from sqlmodel import Session, select
 
 from learningflow import workflow
 from learningflow.api.deps import DispatcherDep, SessionDep
+from learningflow.api.routes.reports import replay_view
 from learningflow.api.templating import templates
 from learningflow.api.views import (
     agent_call_view,
@@ -26,8 +27,9 @@ from learningflow.api.views import (
 )
 from learningflow.reports.series import run_series
 from learningflow.schemas import RunCreate
+from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
-from learningflow.store.models import Proposal, Run, RunEvent
+from learningflow.store.models import Proposal, Replay, Run, RunEvent
 
 router = APIRouter(include_in_schema=False)
 
@@ -97,6 +99,8 @@ def run_page(run_id: int, request: Request, session: SessionDep):
             "audit": audit_trail(session, run_id),
             "calls": [agent_call_view(c) for c in run_agent_calls(session, run_id)],
             "evaluation": evaluation_view(session, run_id),
+            "replays": [replay_view(r) for r in session.exec(select(Replay).where(Replay.run_id == run_id)).all()],
+            "cells": all_cell_keys(),
             "series_json": json.dumps(run_series(session, run_id)),
             "after": after,
         },

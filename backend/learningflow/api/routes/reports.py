@@ -1,14 +1,19 @@
-"""Chart series (binned on the server) and report exports of a run: HTML (self-contained), Markdown, JSON, PDF."""
+"""Chart series (binned on the server), episode replays, and report exports of a run: HTML (self-contained),
+Markdown, JSON, PDF."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter, Query
 from fastapi.responses import HTMLResponse, JSONResponse, PlainTextResponse, Response
+from pydantic import BaseModel, ConfigDict, Field
+from sqlmodel import select
 
 from learningflow import workflow
 from learningflow.api.deps import SessionDep
 from learningflow.reports import export
 from learningflow.reports.series import MAX_POINTS, run_series
+from learningflow.sim.curriculum import all_cell_keys
+from learningflow.store.models import Checkpoint, Proposal, Replay, Stage
 
 router = APIRouter(tags=["reports"])
 
@@ -45,3 +50,75 @@ def report_html(run_id: int, session: SessionDep) -> HTMLResponse:
 def report_pdf(run_id: int, session: SessionDep) -> Response:
     pdf = export.to_pdf(export.to_html(export.report_data(session, run_id)))
     return Response(pdf, media_type="application/pdf", headers=_name(run_id, "pdf"))
+
+
+class ReplayCreate(BaseModel):
+    """Which stage's checkpoint to replay (default: the latest), in which cell (default: the stage's), seed."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    stage_index: int | None = Field(default=None, ge=0)
+    cell: str | None = None
+    seed: int = Field(default=0, ge=0, le=2**31 - 1)
+
+
+def replay_view(r: Replay, with_data: bool = False) -> dict:
+    view = {
+        "id": r.id,
+        "run_id": r.run_id,
+        "stage_index": r.stage_index,
+        "cell": r.cell,
+        "seed": r.seed,
+        "outcome": r.outcome,
+        "frames": r.frames,
+        "created_at": r.created_at.isoformat(),
+    }
+    return {**view, "data": r.data} if with_data else view
+
+
+@router.get("/api/runs/{run_id}/replays")
+def list_replays(run_id: int, session: SessionDep) -> list[dict]:
+    workflow.get_run(session, run_id)
+    rows = session.exec(select(Replay).where(Replay.run_id == run_id).order_by(Replay.id)).all()
+    return [replay_view(r) for r in rows]
+
+
+@router.post("/api/runs/{run_id}/replays", status_code=201)
+def create_replay(run_id: int, body: ReplayCreate, session: SessionDep) -> dict:
+    """Play one episode of a stage's checkpoint (deterministic policy) and store it for the replay viewer."""
+    from learningflow.reports.replay import record_episode
+
+    run = workflow.get_run(session, run_id)
+    query = select(Checkpoint).where(Checkpoint.run_id == run_id)
+    if body.stage_index is not None:
+        query = query.where(Checkpoint.stage_index == body.stage_index)
+    checkpoint = session.exec(query.order_by(Checkpoint.stage_index.desc())).first()
+    if checkpoint is None:
+        which = f"stage {body.stage_index}" if body.stage_index is not None else "any stage"
+        raise workflow.Conflict(f"run {run_id} has no checkpoint for {which} yet; replay a trained stage")
+    stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == checkpoint.stage_index)).first()
+    cell = body.cell or (stage and session.get(Proposal, stage.proposal_id).curriculum_cell) or run.active_cell
+    if cell not in all_cell_keys():
+        raise workflow.WorkflowError(f"unknown cell {cell!r}; valid cells: {', '.join(all_cell_keys())}")
+    data = record_episode(checkpoint.path, run.scenario, cell, body.seed)
+    replay = Replay(
+        run_id=run_id,
+        stage_index=checkpoint.stage_index,
+        cell=cell,
+        seed=body.seed,
+        outcome=data["outcome"],
+        frames=len(data["frames"]),
+        data=data,
+    )
+    session.add(replay)
+    session.commit()
+    session.refresh(replay)
+    return replay_view(replay)
+
+
+@router.get("/api/replays/{replay_id}")
+def read_replay(replay_id: int, session: SessionDep) -> dict:
+    replay = session.get(Replay, replay_id)
+    if replay is None:
+        raise workflow.NotFound(f"replay {replay_id} does not exist")
+    return replay_view(replay, with_data=True)
