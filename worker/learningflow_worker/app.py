@@ -11,14 +11,20 @@ def broker_config(settings: Settings) -> dict:
     """Broker URL and options for the configured mode."""
     if settings.redis_url:
         # Stages must stay well under the visibility timeout or Redis redelivers them mid-run.
-        return {"broker_url": settings.redis_url, "broker_transport_options": {"visibility_timeout": 6 * 3600}}
+        return {
+            "broker_url": settings.redis_url,
+            "broker_transport_options": {"visibility_timeout": 6 * 3600},
+            "result_backend": settings.redis_url,  # only evaluation cells keep results (for their chord)
+        }
     queue = settings.broker_dir / "queue"
     processed = settings.broker_dir / "processed"
     control = settings.broker_dir / "control"  # exchange tables; kombu's default is the working directory
-    for folder in (queue, processed, control):
+    results = settings.broker_dir / "results"
+    for folder in (queue, processed, control, results):
         folder.mkdir(parents=True, exist_ok=True)
     return {
         "broker_url": "filesystem://",
+        "result_backend": f"file://{results}",
         "broker_transport": "learningflow_worker.fsbroker:Transport",  # atomic puts (kombu's race)
         "broker_transport_options": {
             "data_folder_in": str(queue),

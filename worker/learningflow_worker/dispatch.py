@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import logging
 
+from celery import chord, group
+from learningflow.evaluations import EvaluationPlan
+
 from learningflow_worker.app import celery_app
 
 log = logging.getLogger(__name__)
@@ -25,3 +28,13 @@ class CeleryDispatcher:
             celery_app.send_task(name, args=args, retry=True, retry_policy={"max_retries": 2, "interval_start": 0.2})
         except Exception as exc:  # broker down: the sweep requeues it once the broker is back
             log.warning("broker unavailable, %s%s not sent now (the recovery sweep will): %s", name, args, exc)
+
+
+def fan_out_evaluation(plan: EvaluationPlan) -> None:
+    """One task per matrix cell across the workers (a chord); the run is put back when all are stored."""
+    header = group(celery_app.signature("learningflow.evaluate_cell", args=[job]) for job in plan.jobs)
+    body = celery_app.signature(
+        "learningflow.store_evaluation", args=[plan.run_id, plan.previous_state, plan.checkpoint]
+    )
+    body.on_error(celery_app.signature("learningflow.evaluation_failed", args=[plan.run_id, plan.previous_state]))
+    chord(header)(body)

@@ -1,8 +1,11 @@
-"""The `plan` and `train` tasks; neither waits for a person."""
+"""The `plan` and `train` tasks and the evaluation fan-out; none waits for a person."""
 
 from __future__ import annotations
 
-from learningflow import workflow
+from dataclasses import asdict
+
+from learningflow import evaluations, workflow
+from learningflow.rl import evaluation as rl_evaluation
 from sqlalchemy.exc import OperationalError
 
 from learningflow_worker.app import celery_app
@@ -20,3 +23,19 @@ def plan(run_id: int) -> None:
 @celery_app.task(name="learningflow.train", **RETRY)
 def train(run_id: int, stage_index: int) -> None:
     workflow.run_stage(run_id, stage_index, CeleryDispatcher())
+
+
+@celery_app.task(name="learningflow.evaluate_cell", ignore_result=False)
+def evaluate_cell(job: dict) -> dict:
+    """One (scenario, density) cell of the S/C/TO matrix; any worker may take it."""
+    return asdict(rl_evaluation.evaluate_cell(**job))
+
+
+@celery_app.task(name="learningflow.store_evaluation", **RETRY)
+def store_evaluation(cells: list[dict], run_id: int, previous_state: str, checkpoint: str) -> None:
+    evaluations.finish(run_id, previous_state, checkpoint, cells)
+
+
+@celery_app.task(name="learningflow.evaluation_failed", **RETRY)
+def evaluation_failed(request, exc, traceback, run_id: int, previous_state: str) -> None:
+    evaluations.fail(run_id, previous_state, f"{type(exc).__name__}: {exc}")

@@ -12,7 +12,7 @@ from fastapi.staticfiles import StaticFiles
 from learningflow import __version__
 from learningflow.api import auth
 from learningflow.api.routes import auth as auth_routes
-from learningflow.api.routes import docs, events, pages, proposals, reports, review, runs, users
+from learningflow.api.routes import docs, evaluations, events, pages, proposals, reports, review, runs, users
 from learningflow.settings import get_settings
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
@@ -49,7 +49,9 @@ def create_app() -> FastAPI:
     def plotly_js() -> FileResponse:  # plotly's own bundle from the Python package: no CDN
         return FileResponse(PLOTLY_JS, media_type="text/javascript")
 
-    for router in (runs.router, proposals.router, review.router, reports.router, events.router, pages.router):
+    for router in (
+        runs.router, evaluations.router, proposals.router, review.router, reports.router, events.router, pages.router
+    ):
         app.include_router(router)
     for router in (auth_routes.router, users.router, docs.router):
         app.include_router(router)
