@@ -37,26 +37,30 @@ def sqlite_stack(tmp_path_factory):
 
 @pytest.fixture(scope="module")
 def postgres_redis_stack(tmp_path_factory):
-    """Deployed mode: PostgreSQL (own schema) and Redis (own db) on this machine; skipped if absent."""
+    """Deployed mode: PostgreSQL (own schema) and a Redis of its own (own port: other test runs on this
+    machine cannot consume or flush its queue); skipped if PostgreSQL or redis-server is absent."""
     if not answers("127.0.0.1", 5432):
         pytest.skip("PostgreSQL does not answer on 127.0.0.1:5432")
-    if not answers("127.0.0.1", 6379):
-        pytest.skip("Redis does not answer on 127.0.0.1:6379")
-    import redis
+    import shutil
+
+    if shutil.which("redis-server") is None:
+        pytest.skip("redis-server is not installed")
     import sqlalchemy as sa
+
+    from tests.reliability.processes import PrivateRedis
 
     schema = f"lf_test_{uuid.uuid4().hex[:8]}"
     admin = sa.create_engine("postgresql+psycopg://postgres@127.0.0.1:5432/test")
     with admin.begin() as conn:
         conn.execute(sa.text(f"CREATE SCHEMA {schema}"))
-    redis.Redis(db=14).flushdb()
     url = f"postgresql+psycopg://postgres@127.0.0.1:5432/test?options=-csearch_path%3D{schema}"
+    redis = PrivateRedis(tmp_path_factory.mktemp("redis"))
+    redis.start()
     try:
-        with running_stack(
-            tmp_path_factory.mktemp("deployed"), {"DATABASE_URL": url, "REDIS_URL": "redis://127.0.0.1:6379/14"}
-        ) as stack:
+        with running_stack(tmp_path_factory.mktemp("deployed"), {"DATABASE_URL": url, "REDIS_URL": redis.url}) as stack:
             yield stack
     finally:
+        redis.kill()
         with admin.begin() as conn:
             conn.execute(sa.text(f"DROP SCHEMA {schema} CASCADE"))
         admin.dispose()

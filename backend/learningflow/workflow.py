@@ -11,9 +11,10 @@ import hashlib
 import traceback
 from dataclasses import asdict
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Protocol
 
-from sqlalchemy import update
+from sqlalchemy import insert, update
 from sqlalchemy.exc import OperationalError
 from sqlmodel import Session, col, delete, select
 
@@ -486,11 +487,12 @@ def reject(proposal_id: int, actor: str, comment: str, dispatcher: Dispatcher) -
 
 def _episode_sink(run_id: int, stage_index: int):
     def write(batch: list[EpisodeRecord]) -> None:
+        records = [asdict(r) for r in batch]
+        rows = [{"run_id": run_id, "stage_index": stage_index, **r} for r in records]
         with session_scope() as session:
-            rows = [Episode(run_id=run_id, stage_index=stage_index, **asdict(r)) for r in batch]
-            session.add_all(rows)
-            rollup.add(session, run_id, rows)  # chart sums of long runs, in the same transaction
-            payload = {"episodes": [asdict(r) for r in batch], "stage_index": stage_index, "eps": eps_at(stage_index)}
+            session.execute(insert(Episode), rows)  # Core insert: no ORM objects on the hot path
+            rollup.add(session, run_id, [SimpleNamespace(**r) for r in rows])  # chart sums, same transaction
+            payload = {"episodes": records, "stage_index": stage_index, "eps": eps_at(stage_index)}
             events.record(session, run_id, "episodes", payload)
         events.announce(run_id)
 

@@ -13,6 +13,7 @@ BENCHMARKS = {
     "page": "learningflow.reports.bench",  # run page of a 200k-episode run (run_page_ms_200k)
     "sim": "learningflow.cli.bench_sim",
     "sandbox": "learningflow.cli.bench_sandbox",
+    "serve": "learningflow.cli.bench_serve",  # SSE p99 under 100 clients, PostgreSQL ingest, run page
     "train": "learningflow.cli.bench_train",
 }
 
