@@ -178,8 +178,9 @@ def _records(start: int, n: int) -> list:
     ]
 
 
-def _write_paced(sink, total: int, batch: int, rate: float, written: dict[int, float]) -> None:
-    """Write `total` episodes through the sink at `rate` per second; note when each batch was handed over."""
+def _write_paced(sink, total: int, batch: int, rate: float) -> dict[int, float]:
+    """Write `total` episodes through the sink at `rate` per second; when each was handed over (perf_counter)."""
+    written: dict[int, float] = {}
     t0 = time.perf_counter()
     for start in range(0, total, batch):
         due = t0 + start / rate
@@ -190,6 +191,37 @@ def _write_paced(sink, total: int, batch: int, rate: float, written: dict[int, f
         sink(records)
         for r in records:
             written[r.index] = now
+    return written
+
+
+def _writer_process(env: dict, run_id: int, total: int, batch: int, rate: float, out: str) -> None:
+    """The worker's side, in a process of its own (as in production): the sink, paced; timestamps to `out`.
+    perf_counter is CLOCK_MONOTONIC on Linux, so its readings compare across processes."""
+    os.environ.update(env)
+    from sqlalchemy import text
+
+    from learningflow import events, workflow
+    from learningflow.store.db import get_engine
+
+    with get_engine().connect() as conn:  # warm: the worker's connections are long open in production
+        conn.execute(text("SELECT 1"))
+    events.announce(run_id)  # likewise its Redis connection (a wake-up with nothing new is harmless)
+    written = _write_paced(workflow._episode_sink(run_id, 0), total, batch, rate)
+    Path(out).write_text(json.dumps(written))
+
+
+def _write_in_child(env: dict, run_id: int, total: int, batch: int, rate: float, out: Path) -> dict[int, float]:
+    import multiprocessing
+
+    child = multiprocessing.get_context("spawn").Process(
+        target=_writer_process, args=(env, run_id, total, batch, rate, str(out))
+    )
+    child.start()
+    child.join(timeout=total / rate + 60)
+    if child.is_alive():
+        child.kill()
+        raise RuntimeError("the writer process did not finish in time")
+    return {int(k): v for k, v in json.loads(out.read_text()).items()}
 
 
 async def _client(base: str, path: str, token: str, got: dict[int, list[float]], ready: asyncio.Event, n: int):
@@ -214,22 +246,21 @@ async def _client(base: str, path: str, token: str, got: dict[int, list[float]],
                     return
 
 
-async def _listen(base: str, run_id: int, token: str, clients: int, total: int, start_writer) -> list[dict]:
+async def _listen(base: str, run_id: int, token: str, clients: int, total: int, start_writer) -> tuple[list, dict]:
     path = f"/api/runs/{run_id}/events?after=0"
     received = [{} for _ in range(clients)]
     ready = [asyncio.Event() for _ in range(clients)]
     tasks = [asyncio.create_task(_client(base, path, token, received[i], ready[i], total)) for i in range(clients)]
     await asyncio.wait_for(asyncio.gather(*(e.wait() for e in ready)), timeout=60)
     await asyncio.sleep(1.0)  # every page connected and idle (its stream loop is waiting) before writing starts
-    writer = asyncio.get_running_loop().run_in_executor(None, start_writer)
-    await writer
+    written = await asyncio.get_running_loop().run_in_executor(None, start_writer)
     done, pending = await asyncio.wait(tasks, timeout=30)  # bounded: a stuck client is counted as missing
     for task in pending:
         task.cancel()
     for task in done:
         if task.exception():
             raise task.exception()
-    return received
+    return received, written
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -239,7 +270,6 @@ def _percentile(values: list[float], q: float) -> float:
 
 def measure_sse(clients: int = CLIENTS, rate: float = RATE, seconds: float = SECONDS, batch: int = BATCH) -> dict:
     """Latency and completeness of the live stream with `clients` listeners, written at `rate` episodes/s."""
-    from learningflow import workflow
     from learningflow.cli.embedded import server_command, wait_for_http
 
     total = int(rate * seconds)
@@ -258,10 +288,11 @@ def measure_sse(clients: int = CLIENTS, rate: float = RATE, seconds: float = SEC
         try:
             base = f"http://127.0.0.1:{port}"
             wait_for_http(f"{base}/health", timeout_s=60)
-            written: dict[int, float] = {}
-            sink = workflow._episode_sink(run_id, 0)
-            received = asyncio.run(
-                _listen(base, run_id, token, clients, total, lambda: _write_paced(sink, total, batch, rate, written))
+            out = Path(tmp) / "written.json"
+            received, written = asyncio.run(
+                _listen(
+                    base, run_id, token, clients, total, lambda: _write_in_child(env, run_id, total, batch, rate, out)
+                )
             )
         finally:
             server.terminate()
