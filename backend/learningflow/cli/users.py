@@ -47,3 +47,27 @@ def token(username: str, name: str = typer.Option("cli", help="What the token is
             raise typer.BadParameter(f"user {username!r} does not exist")
         _row, plain = create_token(session, user, name)
     typer.echo(plain)
+
+
+@app.command()
+def password(
+    username: str,
+    password_stdin: bool = typer.Option(False, help="Read the new password from standard input (else a random one)."),
+) -> None:
+    """Set a new password for USERNAME (signs out its browsers); without --password-stdin one is printed once."""
+    from sqlmodel import select
+
+    from learningflow.auth.service import AccountError, set_password
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import User
+
+    new = sys.stdin.readline().rstrip("\n") if password_stdin else secrets.token_urlsafe(12)
+    try:
+        with session_scope() as session:
+            user = session.exec(select(User).where(User.username == username)).first()
+            if user is None:
+                raise typer.BadParameter(f"user {username!r} does not exist")
+            set_password(session, user, new)
+    except AccountError as exc:
+        raise typer.BadParameter(str(exc)) from None
+    typer.echo(f"password of {username!r} changed" + ("" if password_stdin else f" to {new}"))
