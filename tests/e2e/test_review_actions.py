@@ -137,9 +137,20 @@ def test_reject_needs_comment_replans_and_stale_proposal(browser, sqlite_stack):
     assert errors == []
 
 
-def test_narrow_screen_and_keyboard_approve(browser, sqlite_stack):
-    run_id = new_run(sqlite_stack)
+def test_narrow_screen_candidates_ranking_and_keyboard_approve(browser, sqlite_stack):
+    run_id = new_run(sqlite_stack, reward_candidates=2, rank_episodes=1)
     page, errors = open_run(browser, sqlite_stack, run_id, width=420)
+    # K = 2 reward candidates: each with its sandbox check, warnings and short-evaluation rank.
+    rows = page.locator("#candidates tbody tr")
+    expect(rows).to_have_count(2)
+    proposal_id = page.locator("#proposal").get_attribute("data-proposal-id")
+    candidates = sorted(
+        sqlite_stack.http.get(f"/api/proposals/{proposal_id}").json()["candidates"], key=lambda c: c["index"]
+    )
+    assert len(candidates) == 2 and {c["rank"] for c in candidates} == {1, 2}
+    for i, c in enumerate(candidates):
+        expect(rows.nth(i).locator("td").first).to_have_text(str(c["rank"]))
+        expect(rows.nth(i).locator("td").nth(2)).to_have_text(c["error"] or "passed")
     expect(page.locator("#reward-diff .cm-mergeView")).to_be_visible()
     page.locator("#toggle-diff").click()  # unified diff instead of side by side
     expect(page.locator("#reward-diff .lf-unified-view")).to_be_visible()
