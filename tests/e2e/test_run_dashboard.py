@@ -174,9 +174,12 @@ def test_html_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, tr
     assert md.startswith("# Run report: live run")
     assert "| Merging |" in md and "Empty S | C | TO |" in md  # the evaluation, as in the paper's table
     assert "## Audit trail" in md and "| auto | approve |" in md
+    assert re.search(r"^\| 2 \| done \| `[a-z]+/[a-z]+` \| `[0-9a-f]{12}` \| 6 \|", md, re.M)  # per-stage outcomes
     data = sqlite_stack.http.get(f"/runs/{run_id}/report.json").json()
     assert data["series"]["episodes"] == 18 and len(data["proposals"]) == 3
     assert sum(data["series"]["count"]) == 18
+    assert [st["episodes"] for st in data["stages"]] == [6, 6, 6]
+    assert all(st["success"] + st["collision"] + st["timeout"] == pytest.approx(100, abs=0.2) for st in data["stages"])
     assert data["reward_versions"][0]["code_hash"] == data["audit"][0]["code_hash"]
 
 

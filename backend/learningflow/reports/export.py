@@ -13,6 +13,7 @@ import plotly
 from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 from markdown_it import MarkdownIt
 from markupsafe import Markup
+from sqlalchemy import case, func
 from sqlmodel import Session, select
 
 from learningflow import __version__, workflow
@@ -27,7 +28,7 @@ from learningflow.reports.views import (
     run_view,
 )
 from learningflow.settings import get_settings
-from learningflow.store.models import Decision, Stage
+from learningflow.store.models import Decision, Episode, Stage
 
 REPORT_POINTS = 800  # bins per curve in a report
 PDF_TIMEOUT_S = 60.0
@@ -53,11 +54,24 @@ def report_data(session: Session, run_id: int) -> dict:
         )
         props.append(view)
     stages = session.exec(select(Stage).where(Stage.run_id == run_id).order_by(Stage.index)).all()
-    versions = []
+    versions, stage_rows = [], []
+    outcomes = _stage_outcomes(session, run_id)
+    cells = {p["id"]: p["curriculum_cell"] for p in props}
     for st in stages:
         d = decided.get(st.proposal_id)
         if d is not None:
             versions.append({"stage_index": st.index, "code_hash": d.code_hash, "code": d.final_code, "by": d.actor})
+        stage_rows.append(
+            {
+                "stage_index": st.index,
+                "state": st.state,
+                "cell": cells.get(st.proposal_id, ""),
+                "code_hash": d.code_hash if d else "",
+                **outcomes.get(
+                    st.index, {"episodes": 0, "success": None, "collision": None, "timeout": None, "ret": None}
+                ),
+            }
+        )
     series = run_series(session, run_id, REPORT_POINTS)
     calls = [agent_call_view(c) for c in run_agent_calls(session, run_id)]
     return {
@@ -66,6 +80,7 @@ def report_data(session: Session, run_id: int) -> dict:
         "series": series,
         "training_outcomes": _recent_outcomes(series, 100),
         "evaluation": evaluation_view(session, run_id),
+        "stages": stage_rows,
         "proposals": props,
         "reward_versions": versions,
         "audit": audit_trail(session, run_id),
@@ -75,6 +90,25 @@ def report_data(session: Session, run_id: int) -> dict:
             "tokens": sum(c["tokens"] for c in calls),
             "cost_usd": round(sum(c["cost_usd"] for c in calls), 6),
         },
+    }
+
+
+def _stage_outcomes(session: Session, run_id: int) -> dict[int, dict]:
+    """Episodes, S/C/TO % and mean return of every stage."""
+    ep = Episode.__table__.c
+    sums = [func.sum(case((ep.outcome == o, 1), else_=0)) for o in ("success", "collision", "timeout")]
+    rows = session.connection().execute(
+        select(ep.stage_index, func.count(), *sums, func.avg(ep.ret))
+        .where(ep.run_id == run_id)
+        .group_by(ep.stage_index)
+    )
+    return {
+        r[0]: {
+            "episodes": r[1],
+            **{o: round(100 * r[2 + i] / r[1], 1) for i, o in enumerate(("success", "collision", "timeout"))},
+            "ret": round(r[5], 3),
+        }
+        for r in rows
     }
 
 
