@@ -41,6 +41,9 @@ def test_create_approve_and_watch_live(browser, sqlite_stack, tmp_path):
     expect(page.locator("#proposal")).not_to_have_attribute("data-proposal-id", first_id, timeout=120_000)
     expect(page.locator("#proposal-status")).to_have_text("pending")
     expect(page.locator("#reward-diff .cm-mergeView")).to_be_visible()
+    # The stage just trained can be replayed: the replay form offers it without a reload.
+    expect(page.locator("#replay-stage option")).to_have_count(1)
+    expect(page.locator("#replay-record")).to_be_enabled()
     page.screenshot(path=str(tmp_path / "run-page.png"), full_page=True)
 
     # A reload (a reconnecting browser) replays every stored episode.

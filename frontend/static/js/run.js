@@ -67,8 +67,19 @@
     pending.textContent = run.control ? `${run.control} requested: acts at the next stage boundary` : "";
   }
 
+  function syncReplayStages() { // the replay form offers every trained stage, newest first
+    const select = $("replay-stage");
+    if (!select || select.options.length === run.stages_done) return;
+    select.textContent = "";
+    for (let i = run.stages_done - 1; i >= 0; i--) select.add(new Option(String(i), String(i)));
+    $("replay-record").disabled = run.stages_done === 0;
+    const empty = $("replay-empty");
+    if (empty) empty.hidden = run.stages_done > 0;
+  }
+
   function setState(payload) {
     Object.assign(run, payload);
+    syncReplayStages();
     const el = $("run-state");
     el.textContent = run.state.replace("_", " ");
     el.className = `state state-${run.state}`;
