@@ -56,8 +56,10 @@ def _resolve(request: Request) -> service.Principal | None:
 
 
 def _same_origin(request: Request) -> bool:
+    """No Origin (not a browser, or same-origin GET) or the Origin is this host (as the proxy forwarded it)."""
     origin = request.headers.get("origin")
-    return origin is None or urlsplit(origin).netloc == request.headers.get("host", "")
+    hosts = {request.headers.get("host", ""), request.headers.get("x-forwarded-host", "")} - {""}
+    return origin is None or urlsplit(origin).netloc in hosts
 
 
 async def _check_csrf(request: Request, principal: service.Principal) -> None:
