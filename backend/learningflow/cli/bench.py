@@ -8,23 +8,26 @@ import typer
 
 app = typer.Typer(help="Benchmarks: print a table; with --json the last line is one flat JSON object.")
 
-# name -> module with `run(json_output: bool) -> dict`
+# name -> (module with `run(json_output: bool) -> dict`, what it measures)
 BENCHMARKS = {
-    "page": "learningflow.reports.bench",  # run page of a 200k-episode run (run_page_ms_200k)
-    "sim": "learningflow.cli.bench_sim",
-    "sandbox": "learningflow.cli.bench_sandbox",
-    "serve": "learningflow.cli.bench_serve",  # SSE p99 under 100 clients, PostgreSQL ingest, run page
-    "train": "learningflow.cli.bench_train",
+    "page": ("learningflow.reports.bench", "Run page render time of a 200,000-episode run (run_page_ms_200k)."),
+    "sim": (
+        "learningflow.cli.bench_sim",
+        "Scenario steps/s with and without the MPC, vs stock highway-env, MPC solves.",
+    ),
+    "sandbox": ("learningflow.cli.bench_sandbox", "Sandboxed reward call overhead vs plain Python (µs per call)."),
+    "serve": ("learningflow.cli.bench_serve", "SSE p99 latency with 100 clients, PostgreSQL ingestion, run page."),
+    "train": ("learningflow.cli.bench_train", "PPO timesteps/s with 1 and 2 env processes, vs stock; eval episodes/s."),
 }
 
 
-def _command(name: str, module: str):
+def _command(module: str, doc: str):
     def command(json_output: bool = typer.Option(False, "--json", help="End with one flat JSON line.")) -> None:
         importlib.import_module(module).run(json_output)
 
-    command.__doc__ = f"Run the {name} benchmark."
+    command.__doc__ = doc
     return command
 
 
-for _name, _module in BENCHMARKS.items():
-    app.command(name=_name)(_command(_name, _module))
+for _name, (_module, _doc) in BENCHMARKS.items():
+    app.command(name=_name)(_command(_module, _doc))

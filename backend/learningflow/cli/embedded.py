@@ -86,41 +86,45 @@ def run_embedded(host: str, port: int, demo: bool, demo_episodes: int, stage_epi
 
     ensure_first_admin()  # random password printed once, or LEARNINGFLOW_ADMIN_PASSWORD
     env = {**os.environ, "LEARNINGFLOW_DATA_DIR": str(settings.data_dir)}
+    # Own sessions: a terminal Ctrl-C reaches only us, and we stop each child exactly once.
     children = [
-        subprocess.Popen(worker_command(), env=env),
-        subprocess.Popen(server_command(host, port), env=env),
+        subprocess.Popen(worker_command(), env=env, start_new_session=True),
+        subprocess.Popen(server_command(host, port), env=env, start_new_session=True),
     ]
     base = f"http://{host}:{port}"
 
     def stop(*_args) -> None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not interrupt the shutdown
         for child in children:
             if child.poll() is None:
-                child.send_signal(signal.SIGINT)
+                child.send_signal(signal.SIGTERM)  # warm shutdown for Celery, graceful for uvicorn
         for child in children:
             try:
-                child.wait(timeout=20)
+                child.wait(timeout=30)
             except subprocess.TimeoutExpired:
                 child.kill()
         print("LearningFlow Studio stopped.", flush=True)
         sys.exit(0)
 
     signal.signal(signal.SIGTERM, stop)
+    signal.signal(signal.SIGINT, stop)
     try:
         wait_for_http(f"{base}/health")
-        if demo:
-            payload = {
-                "name": "Demo run",
-                "scenario": "merging",
-                "total_episodes": demo_episodes,
-                "stage_episodes": stage_episodes,
-                "approval_mode": "manual",
-            }
-            run = create_demo_run(payload)
-            print(f"Demo run created: {base}/runs/{run.id}", flush=True)
-        print(f"LearningFlow Studio is running at {base}  (Ctrl-C stops it)", flush=True)
-        while all(child.poll() is None for child in children):
-            time.sleep(0.5)
-        print("a child process exited; stopping", flush=True)
-    except KeyboardInterrupt:
-        pass
+    except RuntimeError as exc:
+        print(exc, flush=True)
+        stop()
+    if demo:
+        payload = {
+            "name": "Demo run",
+            "scenario": "merging",
+            "total_episodes": demo_episodes,
+            "stage_episodes": stage_episodes,
+            "approval_mode": "manual",
+        }
+        run = create_demo_run(payload)
+        print(f"Demo run created: {base}/runs/{run.id}", flush=True)
+    print(f"LearningFlow Studio is running at {base}  (Ctrl-C stops it)", flush=True)
+    while all(child.poll() is None for child in children):
+        time.sleep(0.5)
+    print("a child process exited; stopping", flush=True)
     stop()
