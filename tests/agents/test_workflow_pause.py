@@ -8,22 +8,11 @@ from learningflow.store.db import session_scope
 from learningflow.store.models import AgentCall, RunState
 from sqlmodel import select
 
-
-class Queue:
-    """The Dispatcher protocol as a list: what would go to Celery."""
-
-    def __init__(self):
-        self.sent: list[tuple] = []
-
-    def plan(self, run_id: int) -> None:
-        self.sent.append(("plan", run_id))
-
-    def train(self, run_id: int, stage_index: int) -> None:
-        self.sent.append(("train", run_id, stage_index))
+from tests.support.dispatch import RecordingDispatcher
 
 
 def test_bad_llm_settings_pause_the_run_and_resume_plans_again(data_dir, monkeypatch):
-    queue = Queue()
+    queue = RecordingDispatcher()
     monkeypatch.setenv("LEARNINGFLOW_LLM_BASE_URL", "ftp://models.example")
     run = workflow.create_run(RunCreate(agent_team="openai", total_episodes=2, stage_episodes=1), queue)
     assert workflow.plan(run.id, queue) is None

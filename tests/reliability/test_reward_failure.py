@@ -5,24 +5,13 @@ from __future__ import annotations
 
 from sqlmodel import select
 
+from tests.support.dispatch import RecordingDispatcher
+
 RAISES_LATE = """def reward(state):
     if state.step > 3:
         return 1.0 / 0.0, {}
     return 0.0, {"zero": 0.0}
 """
-
-
-class Queue:
-    """The Dispatcher boundary, recorded instead of sent to Celery (the test calls the stages itself)."""
-
-    def __init__(self):
-        self.sent: list[tuple] = []
-
-    def plan(self, run_id: int) -> None:
-        self.sent.append(("plan", run_id))
-
-    def train(self, run_id: int, stage_index: int) -> None:
-        self.sent.append(("train", run_id, stage_index))
 
 
 def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
@@ -31,7 +20,7 @@ def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
     from learningflow.store.db import session_scope
     from learningflow.store.models import Episode, Proposal, Stage
 
-    queue = Queue()
+    queue = RecordingDispatcher()
     run = workflow.create_run(RunCreate(name="bad reward", total_episodes=8, stage_episodes=4), queue)
     first = workflow.plan(run.id, queue)
     workflow.approve(first.id, "tester", queue, reward_code=RAISES_LATE)
@@ -67,7 +56,7 @@ def test_a_duplicate_train_message_does_nothing_while_the_stage_is_held(data_dir
     from learningflow.store.db import session_scope
     from learningflow.store.models import Stage
 
-    queue = Queue()
+    queue = RecordingDispatcher()
     run = workflow.create_run(RunCreate(name="dup", total_episodes=4, stage_episodes=4), queue)
     stage = workflow.approve(workflow.plan(run.id, queue).id, "tester", queue)
     with session_scope() as session:
