@@ -50,6 +50,34 @@ def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
     assert queue.sent[-1] == ("plan", run.id)
 
 
+HANGS_LATE = """def reward(state):
+    total = 0.0
+    if state.step > 3:
+        for i in range(1000):
+            for j in range(1000):
+                total += 1.0
+    return total, {"busy": total}
+"""
+
+
+def test_reward_that_would_hang_is_stopped_by_its_work_budget_and_returns_to_review(data_dir):
+    """`while` is refused statically; a long nested loop hits the per-call work budget, not the stage's clock."""
+    from learningflow import workflow
+    from learningflow.schemas import RunCreate
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Episode
+
+    queue = RecordingDispatcher()
+    run = workflow.create_run(RunCreate(name="slow reward", total_episodes=4, stage_episodes=4), queue)
+    workflow.approve(workflow.plan(run.id, queue).id, "tester", queue, reward_code=HANGS_LATE)
+    workflow.run_stage(run.id, 0, queue)  # returns: the worker survives and takes the next task
+    with session_scope() as session:
+        state = workflow.get_run(session, run.id)
+        assert state.state == "awaiting_review"
+        assert "more than 10000 loop iterations" in state.error and "line 5" in state.error
+        assert session.exec(select(Episode).where(Episode.run_id == run.id)).all() == []
+
+
 def test_a_duplicate_train_message_does_nothing_while_the_stage_is_held(data_dir):
     from learningflow import leases, workflow
     from learningflow.schemas import RunCreate
