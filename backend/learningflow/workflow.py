@@ -111,6 +111,13 @@ def total_stages(run: Run) -> int:
     return -(-run.total_episodes // run.stage_episodes)
 
 
+def stage_done(run_id: int, stage_index: int) -> bool:
+    """Whether a stage finished training (its checkpoint exists)."""
+    with session_scope() as session:
+        stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == stage_index)).first()
+        return stage is not None and stage.state == "done"
+
+
 def get_run(session: Session, run_id: int) -> Run:
     run = session.get(Run, run_id)
     if run is None:

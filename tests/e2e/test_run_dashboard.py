@@ -189,13 +189,20 @@ def test_episode_replay_of_a_stage_checkpoint(browser, sqlite_stack, trained_run
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     sqlite_stack.login(page)
+    # The worker samples one episode of every stage it trains; asking for the same one reuses it.
+    sampled = sqlite_stack.wait_for(
+        lambda: len(r := sqlite_stack.http.get(f"/api/runs/{run_id}/replays").json()) == 3 and r,
+        timeout=120,
+        what="a replay sampled by the worker for each of the 3 stages",
+    )
+    assert sorted(r["stage_index"] for r in sampled) == [0, 1, 2]
     page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
     page.select_option("#replay-stage", "2")
     page.locator("#replay-record").click()
     canvas = page.locator("#replay-canvas")
     expect(canvas).to_have_attribute("data-frame", "0", timeout=120_000)
-    replays = sqlite_stack.http.get(f"/api/runs/{run_id}/replays").json()
-    assert len(replays) == 1 and replays[0]["stage_index"] == 2 and replays[0]["frames"] >= 2
+    replays = [r for r in sqlite_stack.http.get(f"/api/runs/{run_id}/replays").json() if r["stage_index"] == 2]
+    assert len(replays) == 1 and replays[0]["frames"] >= 2
     frames = replays[0]["frames"]
     page.locator("#replay-play").click()  # the animation runs through the frames
     expect(canvas).not_to_have_attribute("data-frame", "0", timeout=10_000)

@@ -4,12 +4,17 @@ from __future__ import annotations
 
 from dataclasses import asdict
 
+from celery.utils.log import get_task_logger
 from learningflow import evaluations, workflow
+from learningflow.reports import replay
 from learningflow.rl import evaluation as rl_evaluation
 from sqlalchemy.exc import OperationalError
 
 from learningflow_worker.app import celery_app
 from learningflow_worker.dispatch import CeleryDispatcher
+
+log = get_task_logger(__name__)  # shows in the worker log
+REPLAY_SEED = 0  # the sampled replay of every stage starts from the same traffic, so stages compare
 
 # The database briefly away: retry with exponential backoff (2, 4, 8 ... 60 s); stages are idempotent.
 RETRY = {"autoretry_for": (OperationalError,), "retry_backoff": 2, "retry_backoff_max": 60, "max_retries": 12}
@@ -23,6 +28,17 @@ def plan(run_id: int) -> None:
 @celery_app.task(name="learningflow.train", **RETRY)
 def train(run_id: int, stage_index: int) -> None:
     workflow.run_stage(run_id, stage_index, CeleryDispatcher())
+    if workflow.stage_done(run_id, stage_index):
+        celery_app.send_task("learningflow.record_replay", args=[run_id, stage_index])
+
+
+@celery_app.task(name="learningflow.record_replay")
+def record_replay(run_id: int, stage_index: int) -> None:
+    """Sample one episode of the stage's new policy for the bird's-eye replay (best effort: never fails a run)."""
+    try:
+        replay.store_replay(run_id, stage_index, seed=REPLAY_SEED)
+    except Exception:
+        log.exception("could not record the replay of run %s stage %s", run_id, stage_index)
 
 
 @celery_app.task(name="learningflow.evaluate_cell", ignore_result=False)

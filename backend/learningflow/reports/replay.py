@@ -81,3 +81,54 @@ def record_episode(checkpoint: Path, scenario: str, cell: str, seed: int) -> dic
         }
     finally:
         env.close()
+
+
+def store_replay(run_id: int, stage_index: int | None = None, cell: str | None = None, seed: int = 0):
+    """Record one episode of a stage's checkpoint (default: the latest) in a cell (default: the stage's)
+    and keep it; the same (stage, cell, seed) is recorded once."""
+    from sqlmodel import select
+
+    from learningflow import workflow
+    from learningflow.sim.curriculum import all_cell_keys
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Checkpoint, Proposal, Replay, Stage
+
+    with session_scope() as session:
+        run = workflow.get_run(session, run_id)
+        query = select(Checkpoint).where(Checkpoint.run_id == run_id)
+        if stage_index is not None:
+            query = query.where(Checkpoint.stage_index == stage_index)
+        checkpoint = session.exec(query.order_by(Checkpoint.stage_index.desc())).first()
+        if checkpoint is None:
+            which = f"stage {stage_index}" if stage_index is not None else "any stage"
+            raise workflow.Conflict(f"run {run_id} has no checkpoint for {which} yet; replay a trained stage")
+        stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == checkpoint.stage_index)).first()
+        cell = cell or (stage and session.get(Proposal, stage.proposal_id).curriculum_cell) or run.active_cell
+        if cell not in all_cell_keys():
+            raise workflow.WorkflowError(f"unknown cell {cell!r}; valid cells: {', '.join(all_cell_keys())}")
+        existing = session.exec(
+            select(Replay).where(
+                Replay.run_id == run_id,
+                Replay.stage_index == checkpoint.stage_index,
+                Replay.cell == cell,
+                Replay.seed == seed,
+            )
+        ).first()
+        if existing is not None:
+            return existing
+        path, scenario, index = checkpoint.path, run.scenario, checkpoint.stage_index
+    data = record_episode(Path(path), scenario, cell, seed)
+    with session_scope() as session:
+        replay = Replay(
+            run_id=run_id,
+            stage_index=index,
+            cell=cell,
+            seed=seed,
+            outcome=data["outcome"],
+            frames=len(data["frames"]),
+            data=data,
+        )
+        session.add(replay)
+        session.flush()
+        session.refresh(replay)
+        return replay

@@ -12,8 +12,7 @@ from learningflow import workflow
 from learningflow.api.deps import SessionDep
 from learningflow.reports import export
 from learningflow.reports.series import MAX_POINTS, run_series
-from learningflow.sim.curriculum import all_cell_keys
-from learningflow.store.models import Checkpoint, Proposal, Replay, Stage
+from learningflow.store.models import Replay
 
 router = APIRouter(tags=["reports"])
 
@@ -84,36 +83,11 @@ def list_replays(run_id: int, session: SessionDep) -> list[dict]:
 
 
 @router.post("/api/runs/{run_id}/replays", status_code=201)
-def create_replay(run_id: int, body: ReplayCreate, session: SessionDep) -> dict:
+def create_replay(run_id: int, body: ReplayCreate) -> dict:
     """Play one episode of a stage's checkpoint (deterministic policy) and store it for the replay viewer."""
-    from learningflow.reports.replay import record_episode
+    from learningflow.reports.replay import store_replay
 
-    run = workflow.get_run(session, run_id)
-    query = select(Checkpoint).where(Checkpoint.run_id == run_id)
-    if body.stage_index is not None:
-        query = query.where(Checkpoint.stage_index == body.stage_index)
-    checkpoint = session.exec(query.order_by(Checkpoint.stage_index.desc())).first()
-    if checkpoint is None:
-        which = f"stage {body.stage_index}" if body.stage_index is not None else "any stage"
-        raise workflow.Conflict(f"run {run_id} has no checkpoint for {which} yet; replay a trained stage")
-    stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == checkpoint.stage_index)).first()
-    cell = body.cell or (stage and session.get(Proposal, stage.proposal_id).curriculum_cell) or run.active_cell
-    if cell not in all_cell_keys():
-        raise workflow.WorkflowError(f"unknown cell {cell!r}; valid cells: {', '.join(all_cell_keys())}")
-    data = record_episode(checkpoint.path, run.scenario, cell, body.seed)
-    replay = Replay(
-        run_id=run_id,
-        stage_index=checkpoint.stage_index,
-        cell=cell,
-        seed=body.seed,
-        outcome=data["outcome"],
-        frames=len(data["frames"]),
-        data=data,
-    )
-    session.add(replay)
-    session.commit()
-    session.refresh(replay)
-    return replay_view(replay)
+    return replay_view(store_replay(run_id, body.stage_index, body.cell, body.seed))
 
 
 @router.get("/api/replays/{replay_id}")
