@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import time
 import uuid
 
 import pytest
@@ -14,6 +15,16 @@ pytestmark = pytest.mark.postgres
 
 @pytest.fixture
 def cut_postgres_stack(tmp_path):
+    yield from _cut_stack(tmp_path, worker=False)
+
+
+@pytest.fixture
+def cut_postgres_worker_stack(tmp_path):
+    yield from _cut_stack(tmp_path, worker=True)
+
+
+def _cut_stack(tmp_path, worker: bool):
+    """Web server (and worker) reaching PostgreSQL through a forwarder the test can cut."""
     if not answers("127.0.0.1", 5432):
         pytest.skip("PostgreSQL does not answer on 127.0.0.1:5432")
     import sqlalchemy as sa
@@ -25,7 +36,7 @@ def cut_postgres_stack(tmp_path):
     proxy = CutOff(5432)
     url = f"postgresql+psycopg://postgres@127.0.0.1:{proxy.port}/test?options=-csearch_path%3D{schema}"
     try:
-        with running_stack(tmp_path / "stack", {"DATABASE_URL": url}, worker=False) as stack:
+        with running_stack(tmp_path / "stack", {"DATABASE_URL": url}, worker=worker) as stack:
             yield stack, proxy
     finally:
         proxy.close()
@@ -46,3 +57,28 @@ def test_database_cut_gives_503_then_recovers(cut_postgres_stack):
     proxy.restore()
     assert stack.wait_for(lambda: stack.http.get("/api/runs").status_code == 200, timeout=30, what="recovery")
     assert stack.http.get("/api/runs").json() == before  # the refused create left nothing behind
+
+
+def test_worker_retries_the_stage_when_the_database_comes_back(cut_postgres_worker_stack):
+    """Cut mid-stage: the episode write fails, the task retries with backoff, the stage reruns from its
+    checkpoint, and the stored episodes have no duplicates and no holes."""
+    stack, proxy = cut_postgres_worker_stack
+    run = stack.http.post(
+        "/api/runs", json={"name": "db cut", "total_episodes": 40, "stage_episodes": 40, "approval_mode": "auto"}
+    ).json()
+    stack.wait_for(
+        lambda: stack.http.get(f"/api/runs/{run['id']}/episodes").json(), timeout=180, what="the first episodes"
+    )
+    proxy.cut()
+    time.sleep(4)  # long enough for the worker's next batch write to fail
+    proxy.restore()
+    done = stack.wait_for(
+        lambda: (r := stack.http.get(f"/api/runs/{run['id']}")).status_code == 200 and r.json()["state"] == "done",
+        timeout=300,
+        what="the run to finish after the outage",
+    )
+    assert done
+    indices = [e["index"] for e in stack.http.get(f"/api/runs/{run['id']}/episodes").json()]
+    assert indices == list(range(40))
+    worker_log = (stack.logs / "worker.log").read_text()
+    assert "OperationalError" in worker_log and "retry" in worker_log.lower()
