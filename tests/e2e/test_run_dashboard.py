@@ -238,3 +238,26 @@ def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run):
     bad = page.goto(f"{sqlite_stack.base_url}/compare?runs=999999")
     assert bad.status == 404
     assert errors == []
+
+
+def test_evaluate_button_fans_the_matrix_out_and_shows_it(browser, sqlite_stack, trained_run):
+    run_id = trained_run["id"]
+    before = len(sqlite_stack.http.get(f"/api/runs/{run_id}/evaluations").json())
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
+    page.fill("#evaluate-episodes", "0")
+    page.locator("#evaluate").click()
+    expect(page.locator("#evaluate-error")).to_contain_text("greater than or equal to 1")
+    page.fill("#evaluate-episodes", "1")
+    page.locator("#evaluate").click()
+    expect(page.locator("#evaluate-status")).to_contain_text("evaluating 8 cells")
+    expect(page.locator("#run-state")).to_have_text("evaluating", timeout=30_000)
+    expect(page.locator("#evaluate-status")).to_have_text("evaluation stored", timeout=240_000)
+    expect(page.locator("#evaluation-box table.evaluation")).to_be_visible()
+    expect(page.locator("#run-state")).to_have_text("done")
+    rows = sqlite_stack.http.get(f"/api/runs/{run_id}/evaluations").json()
+    assert len(rows) == before + 1 and rows[-1]["episodes_per_cell"] == 1 and len(rows[-1]["cells"]) == 8
+    assert errors == []

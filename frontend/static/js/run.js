@@ -107,7 +107,7 @@
     const res = await fetch(`/runs/${runId}`);
     if (!res.ok) return;
     const doc = new DOMParser().parseFromString(await res.text(), "text/html");
-    for (const id of ["audit-box", "proposals-box", "calls-box"]) {
+    for (const id of ["audit-box", "proposals-box", "calls-box", "evaluation-box"]) {
       const fresh = doc.getElementById(id);
       const old = $(id);
       if (fresh && old && fresh.innerHTML !== old.innerHTML) old.replaceWith(fresh);
@@ -180,11 +180,31 @@
     source.addEventListener("proposal", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
     source.addEventListener("decision", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
     source.addEventListener("control", (ev) => { track(ev); refreshAudit(); refreshProposal(); stamp(); });
+    source.addEventListener("evaluation", (ev) => {
+      track(ev); refreshAudit(); $("evaluate-status").textContent = "evaluation stored"; stamp();
+    });
     source.addEventListener("end", () => { source.close(); source = null; live("run ended", ""); refreshProposal(); });
   }
 
   window.addEventListener("offline", () => { if (source) { source.close(); source = null; } live("offline", "off"); });
   window.addEventListener("online", () => { if (!TERMINAL.includes(run.state) || !source) connect(); });
+
+  $("evaluate-form").addEventListener("submit", async (ev) => {
+    ev.preventDefault();
+    $("evaluate-error").textContent = "";
+    const res = await fetch(`/api/runs/${runId}/evaluations`, {
+      method: "POST", headers: { "Content-Type": "application/json" },
+      body: JSON.stringify({ episodes_per_cell: Number($("evaluate-episodes").value) }),
+    });
+    const data = await res.json().catch(() => ({}));
+    if (!res.ok) {
+      const detail = Array.isArray(data.detail) ? data.detail.map((d) => d.msg).join("; ") : data.detail;
+      $("evaluate-error").textContent = detail || `failed (${res.status})`;
+      return;
+    }
+    $("evaluate-status").textContent = `evaluating ${data.cells} cells on the workers…`;
+    if (!source) connect(); // a finished run's stream had ended; it lives again while evaluating
+  });
 
   window.LFProposal.init({ onDecided: refreshProposal });
   setState({});
