@@ -81,3 +81,19 @@ def test_edited_code_that_does_not_compile_is_rejected_with_the_reason(stack):
     assert "edited reward code is rejected" in response.json()["detail"]
     assert response.json()["errors"][0]["line"] == 2  # the line the editor marks
     assert _snapshot(stack, run["id"]) == before
+
+
+def test_run_form_starts_any_method_preset_and_names_a_bad_one(stack):
+    before = stack.http.get("/api/runs").json()
+    bad = stack.http.post("/runs", data={"method": "magic", "total_episodes": "4", "stage_episodes": "2"})
+    assert bad.status_code == 422 and 'data-field="method"' in bad.text and "valid methods" in bad.text
+    assert stack.http.get("/api/runs").json() == before
+    page = stack.http.get("/").text
+    assert 'value="autoreward_iter5"' in page and 'value="dqn"' in page  # the form offers every preset
+    created = stack.http.post(
+        "/runs", data={"method": "vanilla", "algorithm": "a2c", "total_episodes": "2", "stage_episodes": "2"}
+    )
+    assert created.status_code in (200, 303)
+    run = stack.http.get("/api/runs").json()[0]
+    assert (run["method"], run["algorithm"]) == ("vanilla", "a2c")
+    stack.wait_state(run["id"], "done")

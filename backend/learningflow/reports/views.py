@@ -14,6 +14,7 @@ def run_view(run: Run) -> dict:
         "name": run.name,
         "scenario": run.scenario,
         "method": run.method,
+        "algorithm": run.algorithm,
         "agent_team": run.agent_team,
         "approval_mode": run.approval_mode,
         "state": run.state,

@@ -26,6 +26,8 @@ from learningflow.api.views import (
     run_view,
 )
 from learningflow.reports.series import run_series
+from learningflow.rl.presets import PRESETS
+from learningflow.rl.settings import ALGORITHMS
 from learningflow.schemas import RunCreate
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
@@ -33,7 +35,7 @@ from learningflow.store.models import Proposal, Replay, Run, RunEvent
 
 router = APIRouter(include_in_schema=False)
 
-FORM_FIELDS = ("name", "scenario", "total_episodes", "stage_episodes", "approval_mode", "seed")
+FORM_FIELDS = ("name", "scenario", "method", "algorithm", "total_episodes", "stage_episodes", "approval_mode", "seed")
 APPROVAL_MODES = {
     "manual": "manual: a person reviews curriculum and reward",
     "auto_curriculum": "manual reward, automatic curriculum",
@@ -50,6 +52,8 @@ def _index(request: Request, session, form: dict | None = None, errors: dict | N
             "runs": runs,
             "scenarios": list(SCENARIOS),
             "modes": APPROVAL_MODES,
+            "methods": {name: preset.label for name, preset in PRESETS.items()},
+            "algorithms": ALGORITHMS,
             "form": form or RunCreate().model_dump(),
             "errors": errors or {},
         },
@@ -94,6 +98,8 @@ def run_page(run_id: int, request: Request, session: SessionDep):
         {
             "run": run_view(run),
             "modes": APPROVAL_MODES,
+            "methods": {name: preset.label for name, preset in PRESETS.items()},
+            "algorithms": ALGORITHMS,
             "proposal": proposal_view(proposal, run) if proposal else None,
             "proposals": [proposal_view(p, run) for p in reversed(proposals(session, run_id))],
             "audit": audit_trail(session, run_id),
