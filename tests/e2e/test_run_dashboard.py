@@ -254,7 +254,7 @@ def test_evaluate_button_fans_the_matrix_out_and_shows_it(browser, sqlite_stack,
     page.fill("#evaluate-episodes", "1")
     page.locator("#evaluate").click()
     expect(page.locator("#evaluate-status")).to_contain_text("evaluating 8 cells")
-    expect(page.locator("#run-state")).to_have_text("evaluating", timeout=30_000)
+    # (the run is `evaluating` meanwhile; with one episode per cell that can pass too fast to observe)
     expect(page.locator("#evaluate-status")).to_have_text("evaluation stored", timeout=240_000)
     expect(page.locator("#evaluation-box table.evaluation")).to_be_visible()
     expect(page.locator("#run-state")).to_have_text("done")

@@ -20,7 +20,9 @@
 
   document.addEventListener("submit", (event) => {
     const form = event.target;
-    if (!(form instanceof HTMLFormElement) || (form.method || "get").toLowerCase() !== "post" || !token()) return;
+    // getAttribute, not form.method: a field named "method" would shadow the property (DOM clobbering).
+    const method = (form.getAttribute("method") || "get").toLowerCase();
+    if (!(form instanceof HTMLFormElement) || method !== "post" || !token()) return;
     let field = form.querySelector("input[name=csrf_token]");
     if (!field) {
       field = document.createElement("input");

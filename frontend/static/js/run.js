@@ -203,7 +203,7 @@
       return;
     }
     $("evaluate-status").textContent = `evaluating ${data.cells} cells on the workers…`;
-    if (!source) connect(); // a finished run's stream had ended; it lives again while evaluating
+    connect(); // (re)open from the last event: a finished run's stream may be ending right now
   });
 
   window.LFProposal.init({ onDecided: refreshProposal });
