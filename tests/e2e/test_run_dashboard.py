@@ -240,6 +240,7 @@ def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run):
     assert errors == []
 
 
+@pytest.mark.slow  # 8 cell tasks on a one-thread worker: up to minutes on a loaded machine
 def test_evaluate_button_fans_the_matrix_out_and_shows_it(browser, sqlite_stack, trained_run):
     run_id = trained_run["id"]
     before = len(sqlite_stack.http.get(f"/api/runs/{run_id}/evaluations").json())
