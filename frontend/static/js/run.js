@@ -90,8 +90,8 @@
   }
 
   async function refreshProposal() {
-    const res = await fetch(`/runs/${runId}/proposal-panel`);
-    if (!res.ok) return;
+    const res = await fetch(`/runs/${runId}/proposal-panel`).catch(() => null); // offline: the next event retries
+    if (!res || !res.ok) return;
     const holder = document.createElement("div");
     holder.innerHTML = await res.text();
     const fresh = holder.querySelector("#proposal-panel");
@@ -104,8 +104,8 @@
   }
 
   async function refreshAudit() { // audit trail, proposal list and agent call log, from the server-rendered page
-    const res = await fetch(`/runs/${runId}`);
-    if (!res.ok) return;
+    const res = await fetch(`/runs/${runId}`).catch(() => null); // offline: the next event retries
+    if (!res || !res.ok) return;
     const doc = new DOMParser().parseFromString(await res.text(), "text/html");
     for (const id of ["audit-box", "proposals-box", "calls-box", "evaluation-box"]) {
       const fresh = doc.getElementById(id);
