@@ -1,4 +1,4 @@
-"""Jinja2 templates from `frontend/templates`, with a safe markdown filter for agent analyses."""
+"""Jinja2 templates from `frontend/templates`, with a safe markdown filter for agent analyses and a role check."""
 
 from __future__ import annotations
 
@@ -7,7 +7,10 @@ from markdown_it import MarkdownIt
 from markupsafe import Markup
 
 from learningflow.api.auth import template_context
+from learningflow.auth import policy
+from learningflow.auth.service import Principal
 from learningflow.settings import get_settings
+from learningflow.store.models import Role
 
 _markdown = MarkdownIt("commonmark", {"html": False})  # raw HTML in agent output is escaped
 
@@ -15,3 +18,11 @@ templates = Jinja2Templates(
     directory=str(get_settings().frontend_dir / "templates"), context_processors=[template_context]
 )
 templates.env.filters["markdown"] = lambda text: Markup(_markdown.render(text or ""))
+
+
+def has_role(user: Principal | None, role: str) -> bool:
+    """Whether the signed-in `user` holds at least `role`: pages hide controls the server would refuse."""
+    return user is not None and policy.allows(user.role, Role(role))
+
+
+templates.env.globals["has_role"] = has_role
