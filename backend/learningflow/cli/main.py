@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from learningflow.cli import bench, embedded, evaluate, reward, train, users
+from learningflow.cli import bench, embedded, evaluate, remote, reward, train, users
 
 app = typer.Typer(help="LearningFlow Studio: human-in-the-loop training of driving policies.", no_args_is_help=True)
 app.add_typer(bench.app, name="bench")
@@ -12,6 +12,7 @@ app.command(name="train")(train.train)
 app.command(name="eval")(evaluate.evaluate)
 app.add_typer(users.app, name="users")
 app.add_typer(reward.app, name="reward")
+app.add_typer(remote.app, name="remote")
 
 
 @app.command()
