@@ -36,7 +36,7 @@ def app_routes() -> list[tuple[str, str]]:
 def needed(method: str, path: str) -> int:
     if (method, path) in PUBLIC:
         return 0
-    if path.startswith("/api/users"):
+    if path.startswith(("/api/users", "/admin")):
         return RANK["admin"]
     if method == "GET" or (method, path) in OWN_ACCOUNT_WRITES:
         return RANK["viewer"]
@@ -70,6 +70,7 @@ def test_route_table_is_seen():
     routes = app_routes()
     assert ("POST", "/api/proposals/{proposal_id}/approve") in routes
     assert ("GET", "/api/users") in routes and ("GET", "/openapi.json") in routes
+    assert ("GET", "/admin") in routes and ("GET", "/account") in routes
     assert len(routes) >= 20
 
 

@@ -11,8 +11,19 @@ from fastapi.staticfiles import StaticFiles
 
 from learningflow import __version__
 from learningflow.api import auth
+from learningflow.api.routes import (
+    admin_pages,
+    docs,
+    evaluations,
+    events,
+    pages,
+    proposals,
+    reports,
+    review,
+    runs,
+    users,
+)
 from learningflow.api.routes import auth as auth_routes
-from learningflow.api.routes import docs, evaluations, events, pages, proposals, reports, review, runs, users
 from learningflow.settings import get_settings
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
@@ -53,7 +64,7 @@ def create_app() -> FastAPI:
         runs.router, evaluations.router, proposals.router, review.router, reports.router, events.router, pages.router
     ):
         app.include_router(router)
-    for router in (auth_routes.router, users.router, docs.router):
+    for router in (auth_routes.router, users.router, admin_pages.router, docs.router):
         app.include_router(router)
     app.mount("/static", StaticFiles(directory=get_settings().frontend_dir / "static"), name="static")
     return app

@@ -159,6 +159,11 @@ class _TooLarge(Exception):
     pass
 
 
+def _wants_html(request: Request) -> bool:
+    """A browser navigating to a page (not a script asking for JSON) gets an HTML error page."""
+    return "text/html" in request.headers.get("accept", "")
+
+
 def install(app: FastAPI) -> None:
     """Register the error handlers and the body limit (the `authorize` dependency is set in create_app)."""
 
@@ -174,7 +179,11 @@ def install(app: FastAPI) -> None:
         )
 
     @app.exception_handler(Forbidden)
-    async def _forbidden(_request: Request, exc: Forbidden) -> Response:
+    async def _forbidden(request: Request, exc: Forbidden) -> Response:
+        if request.method == "GET" and not request.url.path.startswith("/api/") and _wants_html(request):
+            from learningflow.api.templating import templates  # templating imports this module
+
+            return templates.TemplateResponse(request, "forbidden.html", {"detail": str(exc)}, status_code=403)
         return JSONResponse({"detail": str(exc)}, status_code=403)
 
     @app.exception_handler(OperationalError)
