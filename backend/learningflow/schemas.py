@@ -7,7 +7,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from learningflow.rl.presets import METHODS, get_preset
-from learningflow.rl.settings import Algorithm
+from learningflow.rl.settings import Algorithm, EpsSchedule
 from learningflow.sim.scenarios import SCENARIOS
 
 
@@ -27,6 +27,16 @@ class RunCreate(BaseModel):
     algorithm: Algorithm = "ppo"
     reward_candidates: int = Field(default=1, ge=1, le=16)  # K reward programs per round
     rank_episodes: int = Field(default=4, ge=1, le=1000)  # short evaluation per candidate when K > 1
+    reward_interval: int = Field(
+        default=1000,
+        ge=1,
+        le=1_000_000,
+        description="N_R: episodes between reward revisions; the curriculum is re-planned every stage "
+        "(stage_episodes = N_C). At or below stage_episodes the reward is revised every stage.",
+    )
+    eps_schedule: EpsSchedule = Field(
+        default_factory=EpsSchedule, description="eps of the curriculum at stage i: max(floor, start * decay**i)"
+    )
 
     @field_validator("scenario")
     @classmethod

@@ -25,8 +25,7 @@ from learningflow.agents.registry import get_team
 from learningflow.agents.sandbox.errors import RewardCodeError, RewardRuntimeError
 from learningflow.agents.team import PlanningContext, PlanningPaused, plan_proposal
 from learningflow.reports import rollup
-from learningflow.rl.curriculum import eps_at
-from learningflow.rl.presets import fixed_draft, get_preset, stage_kwargs
+from learningflow.rl.presets import fixed_draft, get_preset, stage_eps, stage_kwargs
 from learningflow.rl.recording import EpisodeRecord
 from learningflow.rl.trainer import StageSpec, train_stage
 from learningflow.schemas import RunCreate
@@ -139,6 +138,8 @@ def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
             algorithm=data.algorithm,
             reward_candidates=data.reward_candidates,
             rank_episodes=data.rank_episodes,
+            reward_interval=data.reward_interval,
+            eps_schedule=data.eps_schedule.model_dump(),
             active_reward_code=default_reward_code(data.scenario),
         )
         session.add(run)
@@ -215,8 +216,11 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
             total_stages=total_stages(run),
             memory=memory,
             active_reward_code=run.active_reward_code,
-            eps=eps_at(run.stages_done),
+            eps=stage_eps(run.method, run.stages_done, run.eps_schedule),
             with_analysis=preset.with_analysis,
+            reward_due=preset.revises_reward_at(
+                run.stages_done, total_stages(run), run.stage_episodes, run.reward_interval
+            ),
             reward_candidates=run.reward_candidates,
         )
         ranker = _ranker(session, run) if run.reward_candidates > 1 else None
@@ -492,14 +496,14 @@ def reject(proposal_id: int, actor: str, comment: str, dispatcher: Dispatcher) -
     return decision
 
 
-def _episode_sink(run_id: int, stage_index: int):
+def _episode_sink(run_id: int, stage_index: int, eps: float):
     def write(batch: list[EpisodeRecord]) -> None:
         records = [asdict(r) for r in batch]
         rows = [{"run_id": run_id, "stage_index": stage_index, **r} for r in records]
         with session_scope() as session:
             session.execute(insert(Episode), rows)  # Core insert: no ORM objects on the hot path
             rollup.add(session, run_id, [SimpleNamespace(**r) for r in rows])  # chart sums, same transaction
-            payload = {"episodes": records, "stage_index": stage_index, "eps": eps_at(stage_index)}
+            payload = {"episodes": records, "stage_index": stage_index, "eps": eps}
             events.record(session, run_id, "episodes", payload)
         events.announce(run_id)
 
@@ -561,12 +565,17 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
             seed=run.seed + 1000 * stage_index,
             checkpoint_out=settings.checkpoints_dir / f"run{run_id}" / f"stage{stage_index}.zip",
             **stage_kwargs(
-                run.method, run.algorithm, stage_index, total_stages(run), Path(previous.path) if previous else None
+                run.method,
+                run.algorithm,
+                stage_index,
+                total_stages(run),
+                Path(previous.path) if previous else None,
+                run.eps_schedule,
             ),
         )
     try:
         with leases.Heartbeat(stage.id):
-            result = train_stage(spec, _episode_sink(run_id, stage_index))
+            result = train_stage(spec, _episode_sink(run_id, stage_index, spec.eps))
     except (RewardRuntimeError, RewardCodeError) as exc:
         _reward_failed(run_id, stage.id, exc, spec.reward_code)
         return

@@ -30,6 +30,7 @@ def _next_proposal(stack, run_id: int, after_id: int) -> dict:
 @pytest.mark.parametrize("scenario", ["merging", "overtaking"])
 def test_offline_team_drives_a_whole_run(agent_stack, scenario):
     body = {"scenario": scenario, "total_episodes": 2, "stage_episodes": 1, "approval_mode": "auto"}
+    body["reward_interval"] = 1  # a reward round every stage
     run_id = agent_stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
     run = agent_stack.wait_state(run_id, "done", "failed", "paused", timeout=240)
     assert run["state"] == "done", run
@@ -56,7 +57,7 @@ def test_offline_team_drives_a_whole_run(agent_stack, scenario):
 
 
 def test_reviewer_edit_and_rejection_reach_the_next_round(agent_stack):
-    body = {"scenario": "merging", "total_episodes": 2, "stage_episodes": 1}
+    body = {"scenario": "merging", "total_episodes": 2, "stage_episodes": 1, "reward_interval": 1}
     run_id = agent_stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
     first = agent_stack.wait_for(
         lambda: (p := agent_stack.run(run_id)["latest_proposal"]) and p["status"] == "pending" and p,

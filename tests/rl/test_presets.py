@@ -19,12 +19,39 @@ def test_plans_and_fresh_policies_per_preset():
 
 
 def test_stage_kwargs():
-    lf = stage_kwargs("learningflow", "dqn", 1, 4, "ck")
+    lf = stage_kwargs("learningflow", "dqn", 1, 4, "ck", {})
     assert lf["eps"] == pytest.approx(0.24) and lf["pool"] == () and lf["checkpoint_in"] == "ck"
     assert lf["algo"].algorithm == "dqn"
-    van = stage_kwargs("vanilla", "ppo", 1, 4, "ck")
+    own = stage_kwargs("learningflow", "ppo", 2, 4, "ck", {"start": 0.5, "decay": 0.5, "floor": 0.2})
+    assert own["eps"] == pytest.approx(0.2)  # 0.5 * 0.5**2 = 0.125, held at the floor
+    van = stage_kwargs("vanilla", "ppo", 1, 4, "ck", {"start": 0.5})
     assert van["eps"] == 1.0 and van["pool"] == ("empty/random", "low/random", "medium/random", "high/random")
-    assert stage_kwargs("autoreward_iter5", "ppo", 2, 12, "ck")["checkpoint_in"] is None
+    assert stage_kwargs("autoreward_iter5", "ppo", 2, 12, "ck", {})["checkpoint_in"] is None
+
+
+def test_reward_is_revised_every_reward_interval_episodes():
+    lf = get_preset("learningflow")
+    # The paper: curriculum every N_C=100 episodes (a stage), reward every N_R=1000.
+    assert [i for i in range(25) if lf.revises_reward_at(i, 25, 100, 1000)] == [0, 10, 20]
+    # An interval that is no multiple of the stage: the first stage starting at or after each multiple.
+    assert [i for i in range(10) if lf.revises_reward_at(i, 10, 30, 100)] == [0, 4, 7]
+    assert all(lf.revises_reward_at(i, 5, 20, 10) for i in range(5))  # shorter than a stage: every stage
+    ar5 = get_preset("autoreward_iter5")  # at each training start, whatever the interval
+    assert [i for i in range(12) if ar5.revises_reward_at(i, 12, 1, 1000)] == [0, 2, 4, 6, 8, 10]
+    assert not any(get_preset("vanilla").revises_reward_at(i, 4, 1, 1) for i in range(4))
+
+
+def test_eps_schedule_is_checked_with_clear_errors():
+    from learningflow.schemas import RunCreate
+    from pydantic import ValidationError
+
+    assert RunCreate(eps_schedule={"start": 0.6}).eps_schedule.at(1) == pytest.approx(0.48)
+    with pytest.raises(ValidationError, match="floor .* must not exceed eps start"):
+        RunCreate(eps_schedule={"start": 0.1, "floor": 0.2})
+    with pytest.raises(ValidationError, match="eps_schedule.speed"):
+        RunCreate(eps_schedule={"speed": 2})
+    with pytest.raises(ValidationError, match="reward_interval"):
+        RunCreate(reward_interval=0)
 
 
 def test_bad_method_and_budget_are_clear_errors():
@@ -96,6 +123,51 @@ def test_preset_run_end_to_end(data_dir, monkeypatch, method, algorithm, episode
         else:  # AutoReward: the agents plan only the first stage of the (single) training
             assert {c.proposal_id for c in calls} == {decisions[0].proposal_id}
             assert decisions[1].final_code == decisions[0].final_code
+
+
+def test_curriculum_replans_every_stage_and_reward_every_interval(data_dir, monkeypatch):
+    """N_C = 1 episode, N_R = 2: stages 0 and 2 write a reward, 1 and 3 keep it; eps follows the run's schedule."""
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
+    from learningflow import workflow
+    from learningflow.reports.series import run_series
+    from learningflow.reports.views import proposal_view
+    from learningflow.schemas import RunCreate
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import AgentCall, Proposal, RunEvent
+
+    data = RunCreate(
+        scenario="overtaking",
+        total_episodes=4,
+        stage_episodes=1,
+        reward_interval=2,
+        eps_schedule={"start": 0.5, "decay": 0.5, "floor": 0.1},
+        approval_mode="auto",
+    )
+    run_id = workflow.create_run(data, Inline()).id
+    with session_scope() as s:
+        run = workflow.get_run(s, run_id)
+        assert run.state == "done" and run.reward_interval == 2
+        props = s.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.stage_index)).all()
+        roles = {
+            p.stage_index: {c.role for c in s.exec(select(AgentCall).where(AgentCall.proposal_id == p.id)).all()}
+            for p in props
+        }
+        assert "reward_generation" in roles[0] and "reward_generation" in roles[2]
+        assert "curriculum_generation" in roles[1] and not roles[1] & {"reward_generation", "reward_analysis"}
+        assert not roles[3] & {"reward_generation", "reward_analysis"}
+        for p in props:
+            view = proposal_view(p, run)
+            assert view["reward_revised"] == (p.stage_index % 2 == 0)
+            if p.stage_index in (1, 3):
+                assert p.reward_code == p.base_reward_code and view["diff"] == ""
+        assert proposal_view(props[1], run)["next_reward_stage"] == 2
+        assert proposal_view(props[3], run)["next_reward_stage"] is None
+        streamed = [
+            e.payload["eps"] for e in s.exec(select(RunEvent).where(RunEvent.run_id == run_id)).all()
+            if e.kind == "episodes"
+        ]
+        assert streamed == pytest.approx([0.5, 0.25, 0.125, 0.1])
+        assert run_series(s, run_id)["eps"] == pytest.approx([0.5, 0.25, 0.125, 0.1])
 
 
 def test_every_preset_is_listed():

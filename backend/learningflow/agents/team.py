@@ -35,6 +35,7 @@ class PlanningContext:
     active_reward_code: str
     eps: float
     with_analysis: bool = True
+    reward_due: bool = True  # False: only the curriculum is re-planned; the active reward stays (N_R > N_C)
     max_reasks: int = 2  # re-asks after a decode or sandbox failure, per generation
     reward_candidates: int = 1  # K reward programs drawn per round (Eureka samples 16)
     dry_run: bool = True  # check each reward program in the limited child process
@@ -266,6 +267,16 @@ def plan_proposal(ctx: PlanningContext, responder: Responder, ranker: Ranker | N
     cur_inputs = {"curriculum_feedback": feedback["curriculum_feedback"]}
     cell, rationale, error = _curriculum(responder, shared, cur_inputs, cur_analysis, ctx, calls)
 
+    if not ctx.reward_due:
+        return ProposalDraft(
+            cell=cell,
+            curriculum_analysis=cur_analysis,
+            curriculum_rationale=rationale,
+            reward_analysis="",
+            reward_code=ctx.active_reward_code,
+            calls=calls,
+            error=error,
+        )
     rew_analysis = ""
     if ctx.with_analysis:
         inputs = {"reward_feedback": feedback["reward_feedback"], "cell": cell}

@@ -77,7 +77,9 @@ def create_demo_run(payload: dict):
     return workflow.create_run(RunCreate.model_validate(payload), CeleryDispatcher())
 
 
-def run_embedded(host: str, port: int, demo: bool, demo_episodes: int, stage_episodes: int) -> None:
+def run_embedded(
+    host: str, port: int, demo: bool, demo_episodes: int, stage_episodes: int, reward_interval: int
+) -> None:
     """Start worker + server as children; Ctrl-C (or SIGTERM) stops both cleanly."""
     settings = get_settings()
     settings.data_dir.mkdir(parents=True, exist_ok=True)
@@ -119,6 +121,7 @@ def run_embedded(host: str, port: int, demo: bool, demo_episodes: int, stage_epi
             "scenario": "merging",
             "total_episodes": demo_episodes,
             "stage_episodes": stage_episodes,
+            "reward_interval": reward_interval,
             "approval_mode": "manual",
         }
         run = create_demo_run(payload)

@@ -21,10 +21,13 @@ def run(
     port: int = typer.Option(8000, help="Port of the web server."),
     demo: bool = typer.Option(True, help="Create a demo run on start."),
     demo_episodes: int = typer.Option(60, help="Episode budget of the demo run."),
-    stage_episodes: int = typer.Option(20, help="Episodes per stage of the demo run."),
+    stage_episodes: int = typer.Option(20, help="Episodes per stage of the demo run (curriculum re-planned each)."),
+    reward_interval: int = typer.Option(
+        40, help="Episodes between reward revisions of the demo run (the paper's N_R is 1000)."
+    ),
 ) -> None:
     """Start everything on this machine (SQLite, a local Celery worker, the web server)."""
-    embedded.run_embedded(host, port, demo, demo_episodes, stage_episodes)
+    embedded.run_embedded(host, port, demo, demo_episodes, stage_episodes, reward_interval)
 
 
 @app.command()

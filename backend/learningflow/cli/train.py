@@ -75,6 +75,12 @@ def train(
     stage_episodes: int = typer.Option(
         100, min=1, help="Episodes per stage (the paper revises the curriculum every N_C=100 episodes)."
     ),
+    reward_interval: int = typer.Option(
+        1000, "--reward-every", min=1, help="Episodes between reward revisions (the paper's N_R=1000)."
+    ),
+    eps_start: float = typer.Option(0.3, min=0, max=1, help="eps of the curriculum at stage 0."),
+    eps_decay: float = typer.Option(0.8, min=0, max=1, help="eps is multiplied by this every stage."),
+    eps_floor: float = typer.Option(0.05, min=0, max=1, help="eps never goes below this."),
     seed: int = typer.Option(0, min=0, help="Run seed (stage i trains with seed + 1000 i)."),
     team: str = typer.Option("offline", help="Agent team: offline (rule-based, no LLM), openai, replay."),
     name: str = typer.Option("", help="Run name shown in the dashboard."),
@@ -99,6 +105,8 @@ def train(
             algorithm=algorithm,
             total_episodes=episodes,
             stage_episodes=min(stage_episodes, episodes),
+            reward_interval=reward_interval,
+            eps_schedule={"start": eps_start, "decay": eps_decay, "floor": eps_floor},
             approval_mode="auto",
             agent_team=team,
             seed=seed,

@@ -15,8 +15,8 @@ from sqlalchemy import Integer, case, func, select
 from sqlmodel import Session
 
 from learningflow.reports import rollup
-from learningflow.rl.curriculum import eps_at
-from learningflow.store.models import Episode, EpisodeRollup
+from learningflow.rl.presets import stage_eps
+from learningflow.store.models import Episode, EpisodeRollup, Run
 
 MAX_POINTS = 1500
 DIRECT_MAX = 20_000  # up to this many episodes, aggregate the episodes themselves
@@ -32,18 +32,24 @@ def bin_width(n_episodes: int, max_points: int = MAX_POINTS) -> int:
 
 def run_series(session: Session, run_id: int, max_points: int = MAX_POINTS) -> dict:
     """Binned curves: counts per outcome, mean return, mean of every component, eps, curriculum timeline."""
+    run = session.get(Run, run_id)
+    schedule = run.eps_schedule if run else {}
+
+    def eps_of(stage: int) -> float:
+        return stage_eps(run.method if run else "learningflow", stage, schedule)
+
     conn = session.connection()
     n, last = conn.execute(select(func.count(), func.max(_ep.index)).where(_ep.run_id == run_id)).one()
     need = bin_width(last + 1 if last is not None else 0, max_points)
     if n <= DIRECT_MAX or need <= 1:
         names, rows = _from_episodes(session, run_id, need)
-        return _merge(rows, names, need, n, last)
+        return _merge(rows, names, need, n, last, eps_of)
     if rollup.covered(session, run_id) != n:  # written before rollups existed, or interrupted: rebuild once
         rollup.rebuild_from(session, run_id, 0)
         session.commit()
     w = math.ceil(need / rollup.WIDTH) * rollup.WIDTH
     names, rows = _from_rollup(session, run_id, w // rollup.WIDTH)
-    return _merge(rows, names, w, n, last)
+    return _merge(rows, names, w, n, last, eps_of)
 
 
 def _from_episodes(session: Session, run_id: int, w: int) -> tuple[list[str], list]:
@@ -120,7 +126,7 @@ def _json(value) -> dict:
     return json.loads(value) if isinstance(value, str) else (value or {})
 
 
-def _merge(rows, names: list[str], w: int, n: int, last: int | None) -> dict:
+def _merge(rows, names: list[str], w: int, n: int, last: int | None, eps_of) -> dict:
     """Fold (bin, cell, eps pick, group episodes, bin episodes, S, C, TO, return sum, stage, component sums,
     component counts) rows into bins, and keep the (bin, cell, eps pick) groups as the curriculum timeline."""
     k = len(names)
@@ -155,7 +161,7 @@ def _merge(rows, names: list[str], w: int, n: int, last: int | None) -> dict:
             comp_n[j][-1] += r[10 + k + j] or 0
     out["ret"] = [round(t / c, 4) for t, c in zip(ret_sum, out["count"], strict=True)]
     out["stage"] = stage
-    out["eps"] = [round(eps_at(st), 4) for st in stage]
+    out["eps"] = [round(eps_of(st), 4) for st in stage]
     out["components"] = {
         name: [round(t / c, 4) if c else None for t, c in zip(comp_sum[j], comp_n[j], strict=True)]
         for j, name in enumerate(names)

@@ -4,8 +4,10 @@ from __future__ import annotations
 
 from sqlmodel import Session, select
 
+from learningflow.rl.presets import get_preset
+from learningflow.rl.settings import EpsSchedule
 from learningflow.store.models import AgentCall, Decision, Evaluation, Proposal, ProposalStatus, Run, RunEvent, RunState
-from learningflow.workflow import TERMINAL_STATES, progress, unified_diff
+from learningflow.workflow import TERMINAL_STATES, progress, total_stages, unified_diff
 
 
 def run_view(run: Run) -> dict:
@@ -21,6 +23,8 @@ def run_view(run: Run) -> dict:
         "control": run.control,
         "error": run.error,
         "stage_episodes": run.stage_episodes,
+        "reward_interval": run.reward_interval,
+        "eps_schedule": EpsSchedule.model_validate(run.eps_schedule).model_dump(),
         "active_cell": run.active_cell,
         "timesteps_done": run.timesteps_done,
         "seed": run.seed,
@@ -49,10 +53,24 @@ def proposal_view(proposal: Proposal, run: Run | None = None) -> dict:
         "reward_code": proposal.reward_code,
         "base_reward_code": proposal.base_reward_code,
         "diff": unified_diff(proposal.base_reward_code, proposal.reward_code),
+        **_reward_round(proposal, run),
         "candidates": list(getattr(proposal, "candidates", None) or []),
         "error": proposal.error,
         "created_at": proposal.created_at.isoformat(),
     }
+
+
+def _reward_round(proposal: Proposal, run: Run | None) -> dict:
+    """Whether the proposal's round wrote a reward program, and if not, the stage of the next revision."""
+    if run is None:
+        return {"reward_revised": True, "next_reward_stage": None}
+    preset, stages = get_preset(run.method), total_stages(run)
+
+    def revises(i: int) -> bool:
+        return preset.revises_reward_at(i, stages, run.stage_episodes, run.reward_interval)
+
+    later = (i for i in range(proposal.stage_index + 1, stages) if revises(i))
+    return {"reward_revised": revises(proposal.stage_index), "next_reward_stage": next(later, None)}
 
 
 def decision_view(d: Decision) -> dict:

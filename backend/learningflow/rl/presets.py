@@ -1,7 +1,8 @@
 """The paper's compared methods as run presets: who plans which stage, on which cells, from which policy.
 
 - vanilla: manual reward, trained on the target task mix (every density, random motion); no agents.
-- learningflow: the full agent team each stage, eps-greedy curriculum.
+- learningflow: the agent team plans every stage (curriculum every N_C episodes = one stage), revises the
+  reward every N_R episodes (`reward_interval`), eps-greedy curriculum.
 - learningflow_no_analysis: as learningflow without the two analysis agents.
 - autoreward_iter{0,5}: the budget is split into iterations+1 whole trainings on the target mix,
   each from a fresh policy; the agents revise the reward only at the start of a training.
@@ -11,8 +12,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict
 
-from learningflow.rl.curriculum import eps_at, target_mix
-from learningflow.rl.settings import AlgoSettings
+from learningflow.rl.curriculum import target_mix
+from learningflow.rl.settings import AlgoSettings, EpsSchedule
 
 
 class MethodPreset(BaseModel):
@@ -39,6 +40,19 @@ class MethodPreset(BaseModel):
         if not self.agents:
             return False
         return self.reward_iterations is None or self.starts_training(stage_index, total_stages)
+
+    def revises_reward_at(self, stage_index: int, total_stages: int, stage_episodes: int, reward_interval: int) -> bool:
+        """Whether this stage's planning round writes a new reward program (else the active one stays).
+
+        AutoReward revises it at the start of every training; the others at the first stage that starts at
+        or after each multiple of `reward_interval` episodes (stage i starts at episode i * stage_episodes).
+        """
+        if not self.plans_at(stage_index, total_stages):
+            return False
+        if self.reward_iterations is not None or stage_index == 0:
+            return True
+        start, previous_start = stage_index * stage_episodes, (stage_index - 1) * stage_episodes
+        return start // reward_interval > previous_start // reward_interval  # a multiple of N_R was crossed
 
     def fresh_policy_at(self, stage_index: int, total_stages: int) -> bool:
         """AutoReward starts every training after the first from a fresh policy."""
@@ -78,12 +92,22 @@ def get_preset(name: str) -> MethodPreset:
         raise ValueError(f"unknown method {name!r}; valid methods: {', '.join(PRESETS)}") from None
 
 
-def stage_kwargs(method: str, algorithm: str, stage_index: int, total_stages: int, checkpoint_in) -> dict:
+def stage_eps(method: str, stage_index: int, schedule: EpsSchedule | dict) -> float:
+    """eps of a stage: the run's schedule (a stored dict is validated), or 1 (every episode a random
+    target-mix cell) for a preset without a curriculum."""
+    if not get_preset(method).curriculum:
+        return 1.0
+    return EpsSchedule.model_validate(schedule).at(stage_index)
+
+
+def stage_kwargs(
+    method: str, algorithm: str, stage_index: int, total_stages: int, checkpoint_in, schedule: EpsSchedule | dict
+) -> dict:
     """The StageSpec fields a preset decides: eps, random-pick pool, learner, starting checkpoint."""
     preset = get_preset(method)
     fresh = preset.fresh_policy_at(stage_index, total_stages)
     return {
-        "eps": eps_at(stage_index) if preset.curriculum else 1.0,
+        "eps": stage_eps(method, stage_index, schedule),
         "pool": () if preset.curriculum else tuple(c.key for c in target_mix()),
         "algo": AlgoSettings(algorithm=algorithm),
         "checkpoint_in": None if fresh else checkpoint_in,

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 Algorithm = Literal["ppo", "a2c", "dqn", "sac"]
 ALGORITHMS: tuple[str, ...] = ("ppo", "a2c", "dqn", "sac")
@@ -37,6 +37,12 @@ class EpsSchedule(BaseModel):
     start: float = Field(0.3, ge=0, le=1)
     decay: float = Field(0.8, gt=0, le=1)
     floor: float = Field(0.05, ge=0, le=1)
+
+    @model_validator(mode="after")
+    def _floor_below_start(self) -> EpsSchedule:
+        if self.floor > self.start:
+            raise ValueError(f"eps floor ({self.floor}) must not exceed eps start ({self.start})")
+        return self
 
     def at(self, stage_index: int) -> float:
         return max(self.floor, self.start * self.decay**stage_index)

@@ -35,7 +35,20 @@ from learningflow.store.models import Proposal, Replay, Run, RunEvent
 
 router = APIRouter(include_in_schema=False)
 
-FORM_FIELDS = ("name", "scenario", "method", "algorithm", "total_episodes", "stage_episodes", "approval_mode", "seed")
+FORM_FIELDS = (
+    "name",
+    "scenario",
+    "method",
+    "algorithm",
+    "total_episodes",
+    "stage_episodes",
+    "reward_interval",
+    "eps_schedule.start",
+    "eps_schedule.decay",
+    "eps_schedule.floor",
+    "approval_mode",
+    "seed",
+)
 APPROVAL_MODES = {
     "manual": "manual: a person reviews curriculum and reward",
     "auto_curriculum": "manual reward, automatic curriculum",
@@ -54,11 +67,36 @@ def _index(request: Request, session, form: dict | None = None, errors: dict | N
             "modes": APPROVAL_MODES,
             "methods": {name: preset.label for name, preset in PRESETS.items()},
             "algorithms": ALGORITHMS,
-            "form": form or RunCreate().model_dump(),
+            "form": form or _flat(RunCreate().model_dump()),
             "errors": errors or {},
         },
         status_code=status,
     )
+
+
+def _flat(data: dict, prefix: str = "") -> dict:
+    """{"eps_schedule": {"start": 0.3}} -> {"eps_schedule.start": 0.3}: the form's field names."""
+    out = {}
+    for key, value in data.items():
+        if isinstance(value, dict):
+            out.update(_flat(value, f"{prefix}{key}."))
+        else:
+            out[prefix + key] = value
+    return out
+
+
+def _nested(form: dict) -> dict:
+    """The inverse of `_flat` for the filled-in fields (empty ones take the defaults)."""
+    out: dict = {}
+    for key, value in form.items():
+        if value == "":
+            continue
+        *parents, leaf = key.split(".")
+        node = out
+        for parent in parents:
+            node = node.setdefault(parent, {})
+        node[leaf] = value
+    return out
 
 
 @router.get("/", response_class=HTMLResponse)
@@ -70,13 +108,12 @@ def index(request: Request, session: SessionDep):
 async def create_run_form(request: Request, session: SessionDep, dispatcher: DispatcherDep):
     raw = await request.form()
     form = {k: raw.get(k, "") for k in FORM_FIELDS}
-    data = {k: v for k, v in form.items() if v != ""}
     try:
-        payload = RunCreate.model_validate(data)
+        payload = RunCreate.model_validate(_nested(form))
     except ValidationError as exc:
         errors = {}
         for err in exc.errors():
-            field = str(err["loc"][0]) if err["loc"] else "form"
+            field = ".".join(map(str, err["loc"])) or "form"
             errors.setdefault(field, err["msg"].removeprefix("Value error, "))
         return _index(request, session, form=form, errors=errors, status=422)
     run = workflow.create_run(payload, dispatcher)
