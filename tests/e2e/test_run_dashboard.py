@@ -216,7 +216,9 @@ def test_episode_replay_of_a_stage_checkpoint(browser, sqlite_stack, trained_run
     assert errors == []
 
 
-def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run):
+@pytest.fixture(scope="module")
+def second_run(sqlite_stack, trained_run):
+    """A short second run to compare with the trained one."""
     other = (
         sqlite_stack.http.post(
             "/api/runs", json={"name": "second run", "total_episodes": 4, "stage_episodes": 4, "approval_mode": "auto"}
@@ -225,19 +227,72 @@ def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run):
         .json()
     )
     sqlite_stack.wait_state(other["id"], "done", timeout=180)
+    return other
+
+
+def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run, second_run):
+    other = second_run
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
     sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/compare")
+    expect(page.locator("#compare-exports")).to_contain_text("pick at least one run and press Compare")
+    expect(page.locator("#compare-exports a")).to_have_count(0)
     page.goto(f"{sqlite_stack.base_url}/compare?runs={trained_run['id']}&runs={other['id']}")
     expect(page.locator("body")).to_have_attribute("data-compare-rendered", "true", timeout=30_000)
     expect(page.locator("#compare-success .legendtext")).to_have_count(2)
     expect(page.locator("#compare-table tbody tr")).to_have_count(2)
     expect(page.locator(f"#compare-table tr[data-run-id='{other['id']}'] .n")).to_have_text("4 ep.")
+    query = f"runs={trained_run['id']}&runs={other['id']}"
+    links = page.locator("#compare-exports a")
+    expect(links).to_have_text(["HTML", "Markdown", "JSON", "PDF"])
+    assert [links.nth(i).get_attribute("href") for i in range(4)] == [
+        f"/compare/report.{fmt}?{query}" for fmt in ("html", "md", "json", "pdf")
+    ]
+    with page.expect_download() as download:  # the link downloads the comparison as a file
+        links.nth(2).click()
+    assert download.value.suggested_filename == f"learningflow-compare-{trained_run['id']}-{other['id']}.json"
     shoot(page, "compare.png")
     bad = page.goto(f"{sqlite_stack.base_url}/compare?runs=999999")
     assert bad.status == 404
     assert errors == []
+
+
+def test_comparison_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, trained_run, second_run, tmp_path):
+    ids = [trained_run["id"], second_run["id"]]
+    query = "&".join(f"runs={i}" for i in ids)
+    html = sqlite_stack.http.get(f"/compare/report.html?{query}")
+    assert html.status_code == 200 and "attachment" in html.headers["content-disposition"]
+    report = tmp_path / "comparison.html"
+    report.write_bytes(html.content)
+    context = browser.new_context(viewport={"width": 1280, "height": 900})
+    context.set_offline(True)
+    page = context.new_page()
+    errors: list[str] = []
+    requests: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    page.on("request", lambda r: requests.append(r.url))
+    page.goto(report.as_uri())
+    expect(page.locator("body")).to_have_attribute("data-charts-rendered", "true", timeout=30_000)
+    for chart in ("compare-success", "compare-collision", "compare-return"):  # one trace per run
+        traces = page.evaluate(f"document.getElementById('{chart}').data.map(t => [t.name, t.x.length])")
+        assert traces == [[f"#{ids[0]} live run", 18], [f"#{ids[1]} second run", 4]], chart
+    expect(page.locator("#compare-success .legendtext")).to_have_count(2)
+    expect(page.locator("#compare-config tbody tr")).to_have_count(2)
+    if sqlite_stack.http.get(f"/api/runs/{ids[0]}/evaluations").json():  # stored by the evaluation-table test
+        expect(page.locator(f"#compare-evaluation tr[data-run-id='{ids[0]}'] th")).to_contain_text("live run")
+    expect(page.locator("body")).to_contain_text(f"No evaluation stored for #{ids[1]} second run")
+    assert all(u.startswith(("file:", "data:")) for u in requests)  # self-contained: nothing fetched
+    assert errors == []
+    shoot(page, "comparison-report.png")
+    context.close()
+
+    pdf = sqlite_stack.http.get(f"/compare/report.pdf?{query}", timeout=120)
+    assert pdf.status_code == 200 and pdf.content.startswith(b"%PDF")
+    assert len(re.findall(rb"/Type\s*/Page(?!s)", pdf.content)) >= 1
+    missing = sqlite_stack.http.get(f"/compare/report.pdf?runs={ids[0]}&runs=999999")
+    assert missing.status_code == 404 and "run 999999 does not exist" in missing.json()["detail"]
 
 
 @pytest.mark.slow  # 8 cell tasks on a one-thread worker: up to minutes on a loaded machine

@@ -1,5 +1,6 @@
 """Run reports: one data dict (configuration, curves, proposals, decisions, reward versions, audit, evaluation)
-rendered as JSON, Markdown, a self-contained HTML file (plotly inline, works offline) or a PDF (headless Chromium)."""
+rendered as JSON, Markdown, a self-contained HTML file (plotly inline, works offline) or a PDF (headless Chromium).
+The renderers take the template too: a comparison (`reports.compare`) goes through the same ones."""
 
 from __future__ import annotations
 
@@ -39,8 +40,8 @@ class ExportError(workflow.WorkflowError):
     status_code = 503
 
 
-def report_data(session: Session, run_id: int) -> dict:
-    """Everything a report shows, as plain JSON types."""
+def report_data(session: Session, run_id: int, points: int = REPORT_POINTS) -> dict:
+    """Everything a report shows, as plain JSON types; the curves in at most `points` bins."""
     run = workflow.get_run(session, run_id)
     decided = {d.proposal_id: d for d in session.exec(select(Decision).where(Decision.run_id == run_id)).all()}
     props = []
@@ -72,7 +73,7 @@ def report_data(session: Session, run_id: int) -> dict:
                 ),
             }
         )
-    series = run_series(session, run_id, REPORT_POINTS)
+    series = run_series(session, run_id, points)
     calls = [agent_call_view(c) for c in run_agent_calls(session, run_id)]
     return {
         "generator": f"LearningFlow Studio {__version__}",
@@ -142,12 +143,12 @@ def _asset(path: Path) -> Markup:
     return Markup(path.read_text(encoding="utf-8").replace("</script", "<\\/script"))
 
 
-def to_html(data: dict) -> str:
+def to_html(data: dict, template: str = "report.html") -> str:
     """A single HTML file: plotly, the chart code, styles and data inline; opens offline."""
     static = get_settings().frontend_dir / "static"
     return (
         _env()
-        .get_template("report.html")
+        .get_template(template)
         .render(
             data=data,
             plotly_js=_asset(Path(plotly.__file__).parent / "package_data" / "plotly.min.js"),
@@ -157,8 +158,8 @@ def to_html(data: dict) -> str:
     )
 
 
-def to_markdown(data: dict) -> str:
-    return _env().get_template("report.md.j2").render(data=data)
+def to_markdown(data: dict, template: str = "report.md.j2") -> str:
+    return _env().get_template(template).render(data=data)
 
 
 def chromium() -> str:

@@ -1,6 +1,6 @@
 // Run charts (plotly) over server-binned series; live episodes merge into the last bin exactly as
 // the server bins them (episode i is in bin floor(i / width)), so a long run stays ~1,500 points.
-// Used by the run page, the compare page and the exported HTML report (window.LFCharts).
+// Used by the run page, the compare page and the exported HTML reports (window.LFCharts).
 (function () {
   "use strict";
   const WINDOW = 20; // episodes in the rolling S/C/TO window
@@ -103,6 +103,17 @@
     return true;
   }
 
+  /** Overlay runs ([{name, series}]), one trace per run: rolling success and collision rates, and the return. */
+  function overlay(runs, ids) {
+    if (!window.Plotly) return false;
+    const traces = (fn) => runs.map((r) => ({ x: xs(r.series), y: fn(r.series), name: r.name, mode: "lines" }));
+    const tall = { height: 320 };
+    Plotly.react(ids.success, traces((s) => rolling(s, "success")), layout(`Success %, rolling ${WINDOW}`, "%", tall), CONFIG);
+    Plotly.react(ids.collision, traces((s) => rolling(s, "collision")), layout(`Collision %, rolling ${WINDOW}`, "%", tall), CONFIG);
+    Plotly.react(ids.ret, traces((s) => s.ret), layout("Episode return", "return", tall), CONFIG);
+    return true;
+  }
+
   /** Share of each outcome over the last `n` episodes (from the last bins). */
   function recentRates(s, n) {
     const tot = { success: 0, collision: 0, timeout: 0 }; let count = 0;
@@ -113,5 +124,5 @@
     return { count, ...Object.fromEntries(OUTCOMES.map((o) => [o, count ? (100 * tot[o]) / count : null])) };
   }
 
-  window.LFCharts = Object.freeze({ emptySeries, addEpisode, rolling, draw, xs, recentRates, WINDOW });
+  window.LFCharts = Object.freeze({ emptySeries, addEpisode, rolling, draw, overlay, xs, recentRates, WINDOW });
 })();

@@ -6,16 +6,8 @@
   const series = JSON.parse(dataEl.textContent);
   const runs = JSON.parse(document.getElementById("compare-runs").textContent);
   const C = window.LFCharts;
-  const layout = (title, y) => ({
-    title: { text: title, font: { size: 14 } }, uirevision: "keep", height: 320, margin: { t: 36, r: 10, l: 50, b: 40 },
-    xaxis: { title: { text: "episode" } }, yaxis: { title: { text: y } }, legend: { orientation: "h", y: -0.25 },
-  });
-  const label = (r) => `#${r.id} ${r.name}`;
-  const traces = (fn) => runs.map((r) => ({ x: C.xs(series[r.id]), y: fn(series[r.id]), name: label(r), mode: "lines" }));
-  const config = { responsive: true, displaylogo: false };
-  Plotly.react("compare-success", traces((s) => C.rolling(s, "success")), layout(`Success %, rolling ${C.WINDOW}`, "%"), config);
-  Plotly.react("compare-collision", traces((s) => C.rolling(s, "collision")), layout(`Collision %, rolling ${C.WINDOW}`, "%"), config);
-  Plotly.react("compare-return", traces((s) => s.ret), layout("Episode return", "return"), config);
+  C.overlay(runs.map((r) => ({ name: `#${r.id} ${r.name}`, series: series[r.id] })),
+    { success: "compare-success", collision: "compare-collision", ret: "compare-return" });
   for (const r of runs) {
     const row = document.querySelector(`#compare-table tr[data-run-id="${r.id}"]`);
     const rates = C.recentRates(series[r.id], 100);

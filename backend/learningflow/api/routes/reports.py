@@ -1,7 +1,9 @@
-"""Chart series (binned on the server), episode replays, and report exports of a run: HTML (self-contained),
-Markdown, JSON, PDF."""
+"""Chart series (binned on the server), episode replays, and report exports of a run or of a comparison of runs:
+HTML (self-contained), Markdown, JSON, PDF."""
 
 from __future__ import annotations
+
+from typing import Annotated
 
 from fastapi import APIRouter, Query
 from fastapi.responses import HTMLResponse, JSONResponse, PlainTextResponse, Response
@@ -10,7 +12,7 @@ from sqlmodel import select
 
 from learningflow import workflow
 from learningflow.api.deps import SessionDep
-from learningflow.reports import export
+from learningflow.reports import compare, export
 from learningflow.reports.series import MAX_POINTS, run_series
 from learningflow.store.models import Replay
 
@@ -23,8 +25,12 @@ def series(run_id: int, session: SessionDep, max_points: int = Query(MAX_POINTS,
     return run_series(session, run_id, max_points)
 
 
+def _attachment(filename: str) -> dict:
+    return {"Content-Disposition": f'attachment; filename="{filename}"'}
+
+
 def _name(run_id: int, ext: str) -> dict:
-    return {"Content-Disposition": f'attachment; filename="learningflow-run-{run_id}.{ext}"'}
+    return _attachment(f"learningflow-run-{run_id}.{ext}")
 
 
 @router.get("/runs/{run_id}/report.json")
@@ -49,6 +55,36 @@ def report_html(run_id: int, session: SessionDep) -> HTMLResponse:
 def report_pdf(run_id: int, session: SessionDep) -> Response:
     pdf = export.to_pdf(export.to_html(export.report_data(session, run_id)))
     return Response(pdf, media_type="application/pdf", headers=_name(run_id, "pdf"))
+
+
+# The compare page's query: ?runs=1&runs=2 (at most compare.MAX_RUNS).
+RunsQuery = Annotated[list[int], Query(description="the runs to compare, e.g. ?runs=1&runs=2")]
+
+
+def _compare_name(runs: list[int], ext: str) -> dict:
+    return _attachment(f"learningflow-compare-{'-'.join(map(str, compare.chosen_ids(runs)))}.{ext}")
+
+
+@router.get("/compare/report.json")
+def compare_report_json(session: SessionDep, runs: RunsQuery = []) -> JSONResponse:  # noqa: B006
+    return JSONResponse(compare.compare_data(session, runs), headers=_compare_name(runs, "json"))
+
+
+@router.get("/compare/report.md", response_class=PlainTextResponse, responses={200: {"content": {"text/markdown": {}}}})
+def compare_report_md(session: SessionDep, runs: RunsQuery = []) -> PlainTextResponse:  # noqa: B006
+    text = compare.to_markdown(compare.compare_data(session, runs))
+    return PlainTextResponse(text, media_type="text/markdown; charset=utf-8", headers=_compare_name(runs, "md"))
+
+
+@router.get("/compare/report.html", response_class=HTMLResponse)
+def compare_report_html(session: SessionDep, runs: RunsQuery = []) -> HTMLResponse:  # noqa: B006
+    return HTMLResponse(compare.to_html(compare.compare_data(session, runs)), headers=_compare_name(runs, "html"))
+
+
+@router.get("/compare/report.pdf", response_class=Response, responses={200: {"content": {"application/pdf": {}}}})
+def compare_report_pdf(session: SessionDep, runs: RunsQuery = []) -> Response:  # noqa: B006
+    pdf = export.to_pdf(compare.to_html(compare.compare_data(session, runs)))
+    return Response(pdf, media_type="application/pdf", headers=_compare_name(runs, "pdf"))
 
 
 class ReplayCreate(BaseModel):
