@@ -2,7 +2,9 @@
 SB3 PPO on stock highway-fast-v0 with the same settings, and evaluation episodes/s.
 
 Run: `learningflow bench train [--json]` or `python -m learningflow.cli.bench_train [--json]`.
-Setup (env start, model build) is not timed; each figure is timesteps over the wall time of `learn`.
+Setup (env start, model build, a warm-up rollout) is not timed. The three setups take turns, ROUNDS times,
+each turn ROLLOUTS rollouts and updates; a rate is timesteps over the wall time of `learn`, and every figure
+(rates and the per-round ratios) is the median over the rounds.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from statistics import median
 
 import torch
 
@@ -23,7 +26,8 @@ from learningflow.rl.evaluation import evaluate_matrix
 from learningflow.rl.settings import AlgoSettings
 
 CELL = "high/random"
-TIMESTEPS = 768  # 6 PPO rollouts of 128 steps with one env, 3 with two
+ROLLOUTS = 2  # PPO rollouts (n_steps per env, then an update) per measurement: 256 timesteps with one env
+ROUNDS = 8  # alternating 1-env / 2-env measurements; each figure is the median over the rounds
 EVAL_EPISODES = 3  # per cell, 2 scenarios x 4 densities
 
 
@@ -36,17 +40,17 @@ def _cpu_seconds(env) -> float:
     return total
 
 
-def _rate(env, settings: AlgoSettings) -> tuple[float, float, object]:
-    """Timesteps/s of `learn`, and the cores it used on average (CPU seconds / wall seconds)."""
-    model = build_model(settings, env, seed=0)
-    model.learn(settings.n_steps * env.num_envs)  # warm-up: first resets, first update
+def _learn_rate(model, env) -> tuple[float, float]:
+    """Timesteps/s of ROLLOUTS rollouts and updates, and the cores used (CPU seconds / wall seconds)."""
+    steps = ROLLOUTS * model.n_steps * env.num_envs
     t0, c0 = time.perf_counter(), _cpu_seconds(env)
-    model.learn(TIMESTEPS, reset_num_timesteps=False)
+    model.learn(steps, reset_num_timesteps=False)
     wall = time.perf_counter() - t0
-    return TIMESTEPS / wall, (_cpu_seconds(env) - c0) / wall, model
+    return steps / wall, (_cpu_seconds(env) - c0) / wall
 
 
-def _stock_rate(settings: AlgoSettings) -> float:
+def _stock(settings: AlgoSettings):
+    """SB3 PPO with the same settings on stock highway-fast-v0 (1 env, in this process)."""
     import gymnasium as gym
     import highway_env  # noqa: F401  (registers the ids)
     from stable_baselines3 import PPO
@@ -67,42 +71,56 @@ def _stock_rate(settings: AlgoSettings) -> float:
         seed=0,
         device="cpu",
     )
-    model.learn(settings.n_steps)
-    t0 = time.perf_counter()
-    model.learn(TIMESTEPS, reset_num_timesteps=False)
-    rate = TIMESTEPS / (time.perf_counter() - t0)
-    env.close()
-    return rate
+    return model, env
+
+
+def _ratio(top: list[float], bottom: list[float]) -> list[float]:
+    return [t / b for t, b in zip(top, bottom, strict=True)]
 
 
 def run(json_output: bool = False) -> dict:
     torch.set_num_threads(1)
     settings = AlgoSettings()  # the paper's PPO
-    rates, cores = {}, {}
-    model = None
-    for n in (1, 2):
-        env = build_vec_env("overtaking", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=n)
-        try:
-            rates[n], cores[n], trained = _rate(env, settings)
-            model = model or trained
-        finally:
+    envs, models = {}, {}
+    try:
+        for n in (1, 2):
+            envs[n] = build_vec_env("overtaking", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=n)
+            models[n] = build_model(settings, envs[n], seed=0)
+        models["stock"], envs["stock"] = _stock(settings)
+        for key, model in models.items():
+            model.learn(settings.n_steps * envs[key].num_envs)  # warm-up: first resets, first update
+        # Alternate the three setups in short turns, so a burst of load elsewhere (a noisy 2-core VM) hits
+        # both sides of a ratio alike; every figure is the median over the rounds.
+        rates: dict = {key: [] for key in models}
+        cores: dict = {key: [] for key in models}
+        for _ in range(ROUNDS):
+            for key, model in models.items():
+                rate, used = _learn_rate(model, envs[key])
+                rates[key].append(rate)
+                cores[key].append(used)
+    finally:
+        for env in envs.values():
             env.close()
-    stock = _stock_rate(settings)
+    model = models[1]
+    scaling, vs_stock = _ratio(rates[2], rates[1]), _ratio(rates[1], rates["stock"])
     with tempfile.TemporaryDirectory(prefix="lf-bench-") as tmp:
         ckpt = Path(tmp) / "policy.zip"
         save_checkpoint(model, TrainState(algorithm="ppo", scenario="overtaking"), ckpt)
         matrix = evaluate_matrix(ckpt, ["overtaking", "merging"], episodes=EVAL_EPISODES, processes=2)
     result = {
-        "ppo_overtaking_high_1env_steps_s": round(rates[1], 1),
-        "ppo_overtaking_high_2env_steps_s": round(rates[2], 1),
-        "ppo_stock_highway_fast_1env_steps_s": round(stock, 1),
-        "scaling_2v1": round(rates[2] / rates[1], 2),
-        "ratio_vs_stock": round(rates[1] / stock, 2),
-        "cores_used_1env": round(cores[1], 2),
-        "cores_used_2env": round(cores[2], 2),
+        "ppo_overtaking_high_1env_steps_s": round(median(rates[1]), 1),
+        "ppo_overtaking_high_2env_steps_s": round(median(rates[2]), 1),
+        "ppo_stock_highway_fast_1env_steps_s": round(median(rates["stock"]), 1),
+        "scaling_2v1": round(median(scaling), 2),
+        "scaling_2v1_min": round(min(scaling), 2),
+        "scaling_2v1_max": round(max(scaling), 2),
+        "ratio_vs_stock": round(median(vs_stock), 2),
+        "cores_used_1env": round(median(cores[1]), 2),
+        "cores_used_2env": round(median(cores[2]), 2),
         "eval_episodes_s": round(matrix.episodes_per_second, 2),
         "eval_episodes": sum(c.episodes for c in matrix.cells),
-        "timesteps": TIMESTEPS,
+        "rounds": ROUNDS,
+        "rollouts_per_round": ROLLOUTS,
         "cores": os.cpu_count(),
         "load_avg_1m": round(os.getloadavg()[0], 2),
     }
