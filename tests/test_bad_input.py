@@ -97,3 +97,22 @@ def test_run_form_starts_any_method_preset_and_names_a_bad_one(stack):
     run = stack.http.get("/api/runs").json()[0]
     assert (run["method"], run["algorithm"]) == ("vanilla", "a2c")
     stack.wait_state(run["id"], "done")
+
+
+def test_run_form_sets_the_reward_interval_and_eps_schedule_and_names_a_bad_one(stack):
+    before = stack.http.get("/api/runs").json()
+    form = {"total_episodes": "4", "stage_episodes": "2", "reward_interval": "4", "eps_schedule.start": "0.1"}
+    bad = stack.http.post("/runs", data={**form, "eps_schedule.floor": "0.2"})
+    assert bad.status_code == 422 and "must not exceed eps start" in bad.text
+    assert 'name="eps_schedule.floor" value="0.2"' in bad.text  # the form keeps what was typed
+    zero = stack.http.post("/runs", data={**form, "reward_interval": "0"})
+    assert zero.status_code == 422 and 'data-field="reward_interval"' in zero.text
+    assert stack.http.get("/api/runs").json() == before
+    created = stack.http.post("/runs", data={**form, "eps_schedule.decay": "0.5", "eps_schedule.floor": "0.02"})
+    assert created.status_code in (200, 303)
+    run = stack.http.get("/api/runs").json()[0]
+    assert run["reward_interval"] == 4
+    assert run["eps_schedule"] == {"start": 0.1, "decay": 0.5, "floor": 0.02}
+    page = stack.http.get(f"/runs/{run['id']}").text
+    assert "reward every 4 episodes" in page and "max(0.02, 0.1 × 0.5<sup>stage</sup>)" in page
+    stack.http.post(f"/api/runs/{run['id']}/control", json={"action": "stop"})

@@ -25,6 +25,7 @@ from learningflow.api.views import (
     run_agent_calls,
     run_view,
 )
+from learningflow.reports import compare
 from learningflow.reports.series import run_series
 from learningflow.rl.presets import PRESETS
 from learningflow.rl.settings import ALGORITHMS
@@ -175,9 +176,9 @@ def proposal_page(proposal_id: int, request: Request, session: SessionDep):
 
 @router.get("/compare", response_class=HTMLResponse)
 def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int], Query()] = []):  # noqa: B006
-    chosen = [workflow.get_run(session, run_id) for run_id in runs[:8]]
+    chosen = [workflow.get_run(session, run_id) for run_id in list(dict.fromkeys(runs))[: compare.MAX_RUNS]]
     all_runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
-    series = {r.id: run_series(session, r.id, max_points=600) for r in chosen}
+    series = {r.id: run_series(session, r.id, max_points=compare.COMPARE_POINTS) for r in chosen}
     evaluations = {r.id: evaluation_view(session, r.id) for r in chosen}
     return templates.TemplateResponse(
         request,
