@@ -206,7 +206,7 @@ def _writer_process(env: dict, run_id: int, total: int, batch: int, rate: float,
     with get_engine().connect() as conn:  # warm: the worker's connections are long open in production
         conn.execute(text("SELECT 1"))
     events.announce(run_id)  # likewise its Redis connection (a wake-up with nothing new is harmless)
-    written = _write_paced(workflow._episode_sink(run_id, 0), total, batch, rate)
+    written = _write_paced(workflow._episode_sink(run_id, 0, eps=0.0), total, batch, rate)
     Path(out).write_text(json.dumps(written))
 
 
@@ -331,7 +331,7 @@ def measure_ingest(episodes: int = INGEST_EPISODES, batch: int = BATCH) -> dict:
             return {"ingest_episodes_per_s": None, "ingest_note": "PostgreSQL does not answer on 127.0.0.1:5432"}
         with _pointing_at(Path(tmp), pg, None):
             run_id, _token = _prepare("ingest bench")
-            sink = workflow._episode_sink(run_id, 0)
+            sink = workflow._episode_sink(run_id, 0, eps=0.0)
             batches = [_records(start, min(batch, episodes - start)) for start in range(0, episodes, batch)]
             t0 = time.perf_counter()
             for records in batches:
