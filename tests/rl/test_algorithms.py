@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import os
 
 import gymnasium as gym
 import numpy as np
@@ -92,3 +93,20 @@ def test_two_env_processes(tmp_path):
     assert [r.timestep for r in records] == sorted(r.timestep for r in records) and records[
         -1
     ].timestep <= result.timesteps
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2, reason="needs 2 cores")
+def test_env_processes_get_a_core_each_unless_there_are_more_than_cores():
+    from learningflow.rl.envs import build_vec_env
+
+    cpus = sorted(os.sched_getaffinity(0))
+    for n, pinned in ((2, True), (len(cpus) + 1, False)):
+        env = build_vec_env("overtaking", reward_code=None, cell="low/normal", eps=0.0, seed=0, n_envs=n)
+        try:
+            affinity = [os.sched_getaffinity(p.pid) for p in env.venv.processes]
+        finally:
+            env.close()
+        if pinned:
+            assert affinity == [{cpus[0]}, {cpus[1]}]
+        else:
+            assert all(a == set(cpus) for a in affinity)

@@ -37,9 +37,15 @@ class EnvFactory:
     algorithm: str
     pool: tuple[str, ...] = ()
     env_config: tuple[tuple[str, object], ...] = ()
+    cpu: int | None = None  # pin the env process to this core (SubprocVecEnv with one env per core)
 
     def __call__(self):
         from learningflow.sim.scenarios import make_env
+
+        if self.cpu is not None and hasattr(os, "sched_setaffinity"):
+            # The learner wakes every env process after each step, and the scheduler tends to wake them on
+            # the learner's core, where they queue until rebalanced; one core each keeps the step parallel.
+            os.sched_setaffinity(0, {self.cpu})
 
         reward_fn = None
         if self.reward_code is not None:
@@ -68,9 +74,19 @@ def build_vec_env(
     """SubprocVecEnv with one env per core (DummyVecEnv for one); env i seeds its curriculum with seed+i."""
     CurriculumCell.parse_key(cell)  # fail here, not in a child process
     n = n_envs or default_n_envs()
+    cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
+    pin = 1 < n <= len(cpus)  # more env processes than cores: leave the placement to the scheduler
     factories = [
         EnvFactory(
-            scenario, reward_code, cell, eps, seed + i, algorithm, tuple(pool), tuple((env_config or {}).items())
+            scenario,
+            reward_code,
+            cell,
+            eps,
+            seed + i,
+            algorithm,
+            tuple(pool),
+            tuple((env_config or {}).items()),
+            cpu=cpus[i] if pin else None,
         )
         for i in range(n)
     ]

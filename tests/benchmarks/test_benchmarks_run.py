@@ -1,0 +1,40 @@
+"""Every `learningflow bench NAME --json` runs to the end and its last line holds the figures the issues name.
+
+Slow (each takes about a minute and wants the whole machine): run with `pytest -m slow tests/benchmarks`.
+The figures themselves are recorded in docs/benchmarks.md, never asserted here.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import pytest
+
+KEYS = {
+    "train": {"scaling_2v1", "ratio_vs_stock", "eval_episodes_s"},
+    "serve": {"sse_p99_ms", "ingest_episodes_per_s", "run_page_ms_200k"},
+    "sim": {"ratio_mpc_overhead"},
+    "sandbox": set(),
+    "page": {"run_page_ms_200k"},
+}
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(900)
+@pytest.mark.parametrize("name", sorted(KEYS))
+def test_benchmark_prints_its_figures_as_json(name, tmp_path):
+    env = {**os.environ, "LEARNINGFLOW_DATA_DIR": str(tmp_path)}
+    done = subprocess.run(
+        [sys.executable, "-m", "learningflow.cli.main", "bench", name, "--json"],
+        capture_output=True,
+        text=True,
+        env=env,
+        timeout=880,
+    )
+    assert done.returncode == 0, done.stderr[-3000:]
+    figures = json.loads(done.stdout.strip().splitlines()[-1])
+    assert KEYS[name] <= set(figures), sorted(figures)
+    assert all(not isinstance(v, dict | list) for v in figures.values())  # one flat object
