@@ -1,5 +1,5 @@
-"""Stage leases: a worker claims a stage, renews a heartbeat while it trains, and a sweep finds work
-whose worker is gone (SIGKILL, lost machine) and queues it again.
+"""Leases: a worker claims a stage and renews a heartbeat while it trains (a planning round renews its
+run's the same way), and a sweep finds work whose worker is gone (SIGKILL, lost machine) and queues it again.
 
 Brokers alone cannot do this: the filesystem transport forgets a consumed message, and Redis gives an
 un-acked one back only after its visibility timeout (hours). A claim is a compare-and-set, so a
@@ -29,7 +29,7 @@ class LeaseSettings(BaseSettings):
     model_config = SettingsConfigDict(env_prefix="LEARNINGFLOW_", extra="ignore")
 
     stage_lease_s: float = Field(default=60.0, gt=0)  # s without a heartbeat before a stage is rerun
-    plan_lease_s: float = Field(default=300.0, gt=0)  # s in planning (or a stage queued) before re-queueing
+    plan_lease_s: float = Field(default=300.0, gt=0)  # s of a silent planning round or queued stage, then re-queue
 
 
 def lease_settings() -> LeaseSettings:
@@ -67,21 +67,32 @@ def release(stage_id: int) -> None:
 
 
 class Heartbeat:
-    """Renew a stage's heartbeat from a background thread while the block runs."""
+    """Renew a row's liveness timestamp from a background thread while the block runs: a training stage's
+    `heartbeat_at`, or a planning run's `updated_at` (a long LLM round is then not taken for a lost one)."""
 
-    def __init__(self, stage_id: int, interval_s: float | None = None):
-        self.stage_id = stage_id
-        self.interval_s = interval_s or lease_settings().stage_lease_s / 4
+    def __init__(self, table, row_id: int, column: str, interval_s: float):
+        self.table, self.row_id, self.column, self.interval_s = table, row_id, column, interval_s
         self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._beat, name=f"heartbeat-stage-{stage_id}", daemon=True)
+        name = f"heartbeat-{table.__tablename__}-{row_id}"
+        self._thread = threading.Thread(target=self._beat, name=name, daemon=True)
+
+    @classmethod
+    def stage(cls, stage_id: int) -> Heartbeat:
+        return cls(Stage, stage_id, "heartbeat_at", lease_settings().stage_lease_s / 4)
+
+    @classmethod
+    def planning(cls, run_id: int) -> Heartbeat:
+        return cls(Run, run_id, "updated_at", lease_settings().plan_lease_s / 4)
 
     def _beat(self) -> None:
         while not self._stop.wait(self.interval_s):
             try:
                 with session_scope() as session:
-                    session.exec(update(Stage).where(col(Stage.id) == self.stage_id).values(heartbeat_at=utcnow()))
+                    session.exec(
+                        update(self.table).where(col(self.table.id) == self.row_id).values({self.column: utcnow()})
+                    )
             except Exception as exc:  # database briefly away: try again next beat
-                log.warning("heartbeat of stage %s failed: %s", self.stage_id, exc)
+                log.warning("heartbeat of %s %s failed: %s", self.table.__tablename__, self.row_id, exc)
 
     def __enter__(self) -> Heartbeat:
         self._thread.start()
@@ -93,7 +104,7 @@ class Heartbeat:
 
 
 def recover_stalled(dispatcher) -> list[tuple[str, int, int]]:
-    """Queue again every stage whose worker went silent and every run stuck in planning; returns what."""
+    """Queue again every stage whose worker went silent and every planning round that did; returns what."""
     settings = lease_settings()
     now = utcnow()
     stage_stale = now - timedelta(seconds=settings.stage_lease_s)

@@ -230,7 +230,8 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
     except Exception as exc:  # bad LLM settings: the person fixes the environment and resumes
         return _pause(run_id, f"agent team {agent_team!r} cannot be set up: {exc}", [], agent_team)
     try:
-        draft = plan_proposal(ctx, team, ranker) if planned else fixed_draft(preset, ctx)
+        with leases.Heartbeat.planning(run_id):  # the recovery sweep re-queues only a silent round
+            draft = plan_proposal(ctx, team, ranker) if planned else fixed_draft(preset, ctx)
     except PlanningPaused as exc:
         return _pause(run_id, exc.reason, exc.calls, team.label)
     with session_scope() as session:
@@ -574,7 +575,7 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
             ),
         )
     try:
-        with leases.Heartbeat(stage.id):
+        with leases.Heartbeat.stage(stage.id):
             result = train_stage(spec, _episode_sink(run_id, stage_index, spec.eps))
     except (RewardRuntimeError, RewardCodeError) as exc:
         _reward_failed(run_id, stage.id, exc, spec.reward_code)

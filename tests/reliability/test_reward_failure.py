@@ -95,3 +95,19 @@ def test_a_duplicate_train_message_does_nothing_while_the_stage_is_held(data_dir
         assert (held.state, held.attempts) == ("running", 1)
         assert not leases.claim_stage(session, stage.id)
     assert leases.recover_stalled(queue) == []  # not stale yet: nothing requeued
+
+
+def test_a_long_planning_round_is_not_taken_for_a_lost_one(data_dir, monkeypatch):
+    import time
+
+    from learningflow import leases, workflow
+    from learningflow.schemas import RunCreate
+
+    monkeypatch.setenv("LEARNINGFLOW_PLAN_LEASE_S", "0.4")
+    queue = RecordingDispatcher()
+    run = workflow.create_run(RunCreate(name="slow planner", total_episodes=4, stage_episodes=4), queue)
+    with leases.Heartbeat.planning(run.id):  # a round (say a slow LLM) outlasting the lease twice over
+        time.sleep(1.0)
+        assert leases.recover_stalled(queue) == []
+    time.sleep(0.6)  # the round's worker went silent: now the sweep queues the round again
+    assert leases.recover_stalled(queue) == [("plan", run.id, -1)]
