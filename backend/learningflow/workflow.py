@@ -511,6 +511,15 @@ def _episode_sink(run_id: int, stage_index: int, eps: float):
     return write
 
 
+def _drop_stage_episodes(session: Session, run: Run, stage_index: int) -> None:
+    """Forget the episodes of an unfinished attempt at a stage (it reruns from the last checkpoint), with
+    their chart sums; a `rewind` event tells live pages, which saw them streamed, to reload the curves."""
+    dropped = session.exec(delete(Episode).where(Episode.run_id == run.id, Episode.stage_index == stage_index))
+    rollup.rebuild_from(session, run.id, run.episodes_done)
+    if dropped.rowcount:
+        events.record(session, run.id, "rewind", {"stage_index": stage_index, "first_episode": run.episodes_done})
+
+
 def _reward_failed(run_id: int, stage_id: int, exc: Exception, code: str) -> None:
     """The approved reward broke during training: drop the stage, and put its proposal back for review
     with the traceback (one transaction), so a person can fix the code or reject it; nothing else is lost."""
@@ -518,8 +527,7 @@ def _reward_failed(run_id: int, stage_id: int, exc: Exception, code: str) -> Non
     with session_scope() as session:
         run, stage = get_run(session, run_id), session.get(Stage, stage_id)
         failed = session.get(Proposal, stage.proposal_id)
-        session.exec(delete(Episode).where(Episode.run_id == run_id, Episode.stage_index == stage.index))
-        rollup.rebuild_from(session, run_id, run.episodes_done)
+        _drop_stage_episodes(session, run, stage.index)
         message = f"stage {stage.index} stopped: the reward program failed during training: {exc}"
         retry = Proposal(
             **failed.model_dump(exclude={"id", "status", "error", "created_at", "reward_code"}),
@@ -552,8 +560,7 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
         previous = session.exec(
             select(Checkpoint).where(Checkpoint.run_id == run_id, Checkpoint.stage_index == stage_index - 1)
         ).first()
-        session.exec(delete(Episode).where(Episode.run_id == run_id, Episode.stage_index == stage_index))
-        rollup.rebuild_from(session, run_id, run.episodes_done)
+        _drop_stage_episodes(session, run, stage_index)
         stage.state, stage.started_at = "running", utcnow()
         session.add(stage)
         remaining = run.total_episodes - run.episodes_done

@@ -3,6 +3,7 @@ once a worker is back, and the stored episodes have no duplicates and no holes."
 
 from __future__ import annotations
 
+import json
 import os
 import signal
 
@@ -19,15 +20,17 @@ def _episodes(stack, run_id: int) -> list[int]:
     return [e["index"] for e in stack.http.get(f"/api/runs/{run_id}/episodes").json()]
 
 
-def _stage_attempts(stack, run_id: int) -> list[tuple[int, str, int]]:
+def _query(stack, sql: str, **params) -> list[tuple]:
     url = stack.env.get("DATABASE_URL") or f"sqlite:///{stack.env['LEARNINGFLOW_DATA_DIR']}/learningflow.db"
     engine = sa.create_engine(url)
     with engine.connect() as conn:
-        rows = conn.execute(
-            sa.text('SELECT "index", state, attempts FROM stage WHERE run_id = :r ORDER BY "index"'), {"r": run_id}
-        ).all()
+        rows = conn.execute(sa.text(sql), params).all()
     engine.dispose()
     return [tuple(r) for r in rows]
+
+
+def _stage_attempts(stack, run_id: int) -> list[tuple[int, str, int]]:
+    return _query(stack, 'SELECT "index", state, attempts FROM stage WHERE run_id = :r ORDER BY "index"', r=run_id)
 
 
 def kill_mid_stage_and_recover(stack, episodes: int = 16) -> None:
@@ -56,6 +59,11 @@ def kill_mid_stage_and_recover(stack, episodes: int = 16) -> None:
         )
         assert _episodes(stack, run["id"]) == list(range(episodes))  # no duplicates, no holes
         assert _stage_attempts(stack, run["id"]) == [(0, "done", 2)]
+        # Live pages saw the lost attempt's episodes streamed: one rewind event tells them to reload the curves.
+        rewinds = _query(stack, "SELECT payload FROM runevent WHERE run_id = :r AND kind = 'rewind'", r=run["id"])
+        assert [json.loads(p) if isinstance(p, str) else p for (p,) in rewinds] == [
+            {"stage_index": 0, "first_episode": 0}
+        ]
         state = stack.run(run["id"])
         assert state["episodes_done"] == episodes and state["state"] in {"awaiting_review", "planning"}
     finally:

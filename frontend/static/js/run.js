@@ -154,6 +154,36 @@
   }, true);
 
   // --- live events -------------------------------------------------------------------------
+  function applyEpisodes(payload) {
+    for (const e of payload.episodes) {
+      if (!window.LFCharts.addEpisode(series, e, payload.stage_index ?? 0, payload.eps ?? 0)) continue;
+      if (stage.index !== payload.stage_index) { stage.index = payload.stage_index; }
+      if (e.wall_time > 0 && e.index >= run.episodes_done) {
+        stage.secondsPerEpisode = e.wall_time / (e.index - run.episodes_done + 1);
+      }
+    }
+  }
+
+  // A stage rerun after its worker was lost drops the episodes its lost attempt streamed: reload the
+  // curves from the server; episodes streamed meanwhile are held back, then merged (repeats skipped).
+  let held = null;
+  async function rewind() {
+    if (held) return;
+    held = [];
+    try {
+      const res = await fetch(`/api/runs/${runId}/series`);
+      if (res.ok) {
+        const fresh = await res.json();
+        for (const key of Object.keys(series)) delete series[key];
+        Object.assign(series, fresh);
+      }
+    } catch (_) { /* offline: the page keeps its curves; the next reload shows the stored ones */ }
+    const pending = held;
+    held = null;
+    for (const payload of pending) applyEpisodes(payload);
+    scheduleDraw(); drawProgress();
+  }
+
   let source = null;
   const live = (text, cls) => { $("live-status").textContent = text; $("live-status").className = `live ${cls || ""}`; };
   const stamp = () => { $("last-update").textContent = new Date().toLocaleTimeString(); };
@@ -167,15 +197,10 @@
     source.addEventListener("episodes", (ev) => {
       track(ev);
       const payload = JSON.parse(ev.data);
-      for (const e of payload.episodes) {
-        if (!window.LFCharts.addEpisode(series, e, payload.stage_index ?? 0, payload.eps ?? 0)) continue;
-        if (stage.index !== payload.stage_index) { stage.index = payload.stage_index; }
-        if (e.wall_time > 0 && e.index >= run.episodes_done) {
-          stage.secondsPerEpisode = e.wall_time / (e.index - run.episodes_done + 1);
-        }
-      }
+      if (held) held.push(payload); else applyEpisodes(payload);
       scheduleDraw(); drawProgress(); stamp();
     });
+    source.addEventListener("rewind", (ev) => { track(ev); rewind(); stamp(); });
     source.addEventListener("state", (ev) => { track(ev); setState(JSON.parse(ev.data)); stamp(); });
     source.addEventListener("proposal", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
     source.addEventListener("decision", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
