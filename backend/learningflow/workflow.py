@@ -7,7 +7,6 @@ Every transition is one database transaction; follow-up work is handed to a Disp
 from __future__ import annotations
 
 import difflib
-import hashlib
 import traceback
 from dataclasses import asdict
 from pathlib import Path
@@ -23,6 +22,7 @@ from learningflow.agents.memory import Analysis, Memory, ReviewerNote, RewardVer
 from learningflow.agents.ranking import ShortEvaluation
 from learningflow.agents.registry import get_team
 from learningflow.agents.sandbox.errors import RewardCodeError, RewardRuntimeError
+from learningflow.agents.sandbox.program import code_hash
 from learningflow.agents.team import PlanningContext, PlanningPaused, plan_proposal
 from learningflow.reports import rollup
 from learningflow.rl.presets import fixed_draft, get_preset, stage_eps, stage_kwargs
@@ -66,10 +66,6 @@ class Dispatcher(Protocol):
     def plan(self, run_id: int) -> None: ...
 
     def train(self, run_id: int, stage_index: int) -> None: ...
-
-
-def code_hash(code: str) -> str:
-    return hashlib.sha256(code.encode()).hexdigest()
 
 
 def unified_diff(old: str, new: str, old_name: str = "active", new_name: str = "proposed") -> str:

@@ -5,7 +5,6 @@ This is the one gate every reward program passes, whether a model or a person wr
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import signal
@@ -19,7 +18,7 @@ from typing import Any
 import learningflow
 from learningflow.agents.sandbox.errors import RewardCodeError, SandboxEnvironmentError
 from learningflow.agents.sandbox.magnitude import SLOW_CALL_US, analyse
-from learningflow.agents.sandbox.program import compile_reward, explain_field_types
+from learningflow.agents.sandbox.program import code_hash, compile_reward, explain_field_types
 from learningflow.agents.sandbox.states import loiter_probes, recorded_states, terminal_probes
 from learningflow.sim.reward_state import RewardState
 
@@ -72,7 +71,7 @@ def check_reward(
 ) -> RewardCheckReport:
     """Validate, dry-run and size up `code`; SandboxEnvironmentError if the sandbox itself fails."""
     limits = limits or DryRunLimits()
-    report = RewardCheckReport(ok=False, scenario=scenario, code_hash=hashlib.sha256(code.encode()).hexdigest())
+    report = RewardCheckReport(ok=False, scenario=scenario, code_hash=code_hash(code))
     try:
         compile_reward(code)
     except RewardCodeError as exc:

@@ -31,6 +31,11 @@ FILENAME = "<reward>"
 _NUMBER_TYPES = (int, float, np.integer, np.floating)
 
 
+def code_hash(code: str) -> str:
+    """The sha256 hex digest of reward code: the one identity for a reward version everywhere."""
+    return hashlib.sha256(code.encode("utf-8")).hexdigest()
+
+
 class RewardProgram:
     """Validated, compiled reward code: `program(state) -> (total, {name: value})`, checked per call."""
 
@@ -40,7 +45,7 @@ class RewardProgram:
         self, code: str, fn: FunctionType, budget: Budget, plain_fields: Callable[[RewardState], bool]
     ) -> None:
         self.code = code
-        self.code_hash = hashlib.sha256(code.encode("utf-8")).hexdigest()
+        self.code_hash = code_hash(code)
         self._fn = fn
         self._budget = budget
         self._plain_fields = plain_fields
