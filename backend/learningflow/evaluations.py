@@ -17,7 +17,7 @@ from learningflow.rl.evaluation import matrix_jobs
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
 from learningflow.store.db import session_scope
 from learningflow.store.models import Checkpoint, Evaluation, RunState
-from learningflow.workflow import Conflict, WorkflowError, _set_state, get_run
+from learningflow.workflow import Conflict, WorkflowError, get_run, set_state
 
 EVALUABLE = {RunState.done, RunState.stopped, RunState.paused, RunState.awaiting_review}
 
@@ -53,7 +53,7 @@ def start(run_id: int, episodes_per_cell: int, scenarios: list[str] | None = Non
         except ValueError as exc:
             raise WorkflowError(str(exc)) from None
         plan = EvaluationPlan(run_id, run.state, latest.path, jobs)
-        _set_state(session, run, RunState.evaluating)
+        set_state(session, run, RunState.evaluating)
     events.announce(run_id)
     return plan
 
@@ -76,7 +76,7 @@ def finish(run_id: int, previous_state: str, checkpoint: str, cells: list[dict])
         session.add(row)
         session.flush()
         events.record(session, run_id, "evaluation", {"evaluation_id": row.id})
-        _set_state(session, run, RunState(previous_state))
+        set_state(session, run, RunState(previous_state))
         evaluation_id = row.id
     events.announce(run_id)
     return evaluation_id
@@ -86,5 +86,5 @@ def fail(run_id: int, previous_state: str, reason: str) -> None:
     """A cell failed: the run goes back to where it was, with the reason shown."""
     with session_scope() as session:
         run = get_run(session, run_id)
-        _set_state(session, run, RunState(previous_state), error=f"evaluation failed: {reason}")
+        set_state(session, run, RunState(previous_state), error=f"evaluation failed: {reason}")
     events.announce(run_id)

@@ -84,7 +84,8 @@ def needs_person(run: Run, proposal: Proposal) -> bool:
     return True
 
 
-def _set_state(session: Session, run: Run, state: RunState, error: str = "") -> None:
+def set_state(session: Session, run: Run, state: RunState, error: str = "") -> None:
+    """Move `run` to `state` inside the caller's transaction and record the 'state' event the UI follows."""
     run.state = state
     run.error = error
     run.updated_at = utcnow()
@@ -140,7 +141,7 @@ def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
         )
         session.add(run)
         session.flush()
-        _set_state(session, run, RunState.planning)
+        set_state(session, run, RunState.planning)
     events.announce(run.id)
     dispatcher.plan(run.id)
     return run
@@ -263,10 +264,10 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
             automatic = False
         elif run.control == RunControl.pause:
             run.control = RunControl.none
-            _set_state(session, run, RunState.paused, error=draft.error)
+            set_state(session, run, RunState.paused, error=draft.error)
             automatic = False
         else:
-            _set_state(session, run, RunState.awaiting_review, error=draft.error)
+            set_state(session, run, RunState.awaiting_review, error=draft.error)
     events.announce(run_id)
     if automatic:
         approve(proposal.id, actor="auto", dispatcher=dispatcher)
@@ -281,7 +282,7 @@ def _stop(session: Session, run: Run) -> None:
         .values(status=ProposalStatus.stale)
     )
     run.control = RunControl.none
-    _set_state(session, run, RunState.stopped)
+    set_state(session, run, RunState.stopped)
 
 
 def _pending_for_now(session: Session, run: Run) -> Proposal | None:
@@ -305,7 +306,7 @@ def set_approval_mode(run_id: int, mode: ApprovalMode, actor: str, dispatcher: D
         events.record(session, run.id, "control", audit)
         pending = _pending_for_now(session, run) if run.state == RunState.awaiting_review else None
         automate = pending.id if pending is not None and not needs_person(run, pending) else None
-        _set_state(session, run, RunState(run.state), run.error)
+        set_state(session, run, RunState(run.state), run.error)
     events.announce(run_id)
     if automate:
         approve(automate, actor="auto", dispatcher=dispatcher)
@@ -324,7 +325,7 @@ def control_run(run_id: int, action: str, actor: str, dispatcher: Dispatcher) ->
             if run.state == RunState.paused or run.control == RunControl.pause:
                 raise Conflict(f"run {run_id} is already paused (or pausing at the next stage boundary)")
             if waiting:
-                _set_state(session, run, RunState.paused, run.error)
+                set_state(session, run, RunState.paused, run.error)
             else:
                 run.control = RunControl.pause
         elif action == "stop":
@@ -339,16 +340,16 @@ def control_run(run_id: int, action: str, actor: str, dispatcher: Dispatcher) ->
             if run.state == RunState.paused:
                 pending = _pending_for_now(session, run)
                 if pending is None:
-                    _set_state(session, run, RunState.planning)
+                    set_state(session, run, RunState.planning)
                     replan = True
                 else:
-                    _set_state(session, run, RunState.awaiting_review, run.error)
+                    set_state(session, run, RunState.awaiting_review, run.error)
                     automate = pending.id if not needs_person(run, pending) else None
         else:
             raise WorkflowError(f"unknown action {action!r}; use pause, resume or stop")
         session.add(run)
         events.record(session, run.id, "control", {"action": action, "actor": actor, "requested": run.control})
-        _set_state(session, run, RunState(run.state), run.error)
+        set_state(session, run, RunState(run.state), run.error)
     events.announce(run_id)
     if replan:
         dispatcher.plan(run_id)
@@ -400,7 +401,7 @@ def _pause(run_id: int, reason: str, calls, label: str) -> None:
         if run.state != RunState.planning:
             return None
         _store_calls(session, run_id, None, calls, label)
-        _set_state(session, run, RunState.paused, error=reason)
+        set_state(session, run, RunState.paused, error=reason)
     events.announce(run_id)
     return None
 
@@ -466,7 +467,7 @@ def approve(
         run.active_reward_code = final
         run.active_cell = proposal.curriculum_cell
         events.record(session, run.id, "decision", {"proposal_id": proposal.id, "action": "approve", "actor": actor})
-        _set_state(session, run, RunState.training)
+        set_state(session, run, RunState.training)
     events.announce(run.id)
     dispatcher.train(run.id, stage.index)
     return stage
@@ -487,7 +488,7 @@ def reject(proposal_id: int, actor: str, comment: str, dispatcher: Dispatcher) -
         )
         session.add(decision)
         events.record(session, run.id, "decision", {"proposal_id": proposal.id, "action": "reject", "actor": actor})
-        _set_state(session, run, RunState.planning)
+        set_state(session, run, RunState.planning)
     events.announce(run.id)
     dispatcher.plan(run.id)
     return decision
@@ -536,7 +537,7 @@ def _reward_failed(run_id: int, stage_id: int, exc: Exception, code: str) -> Non
         session.delete(stage)
         session.flush()
         events.record(session, run_id, "proposal", {"proposal_id": retry.id, "status": retry.status})
-        _set_state(session, run, RunState.awaiting_review, error=f"{message}\n\n{trace}")
+        set_state(session, run, RunState.awaiting_review, error=f"{message}\n\n{trace}")
     events.announce(run_id)
 
 
@@ -591,7 +592,7 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
             run, stage = get_run(session, run_id), session.get(Stage, stage.id)
             stage.state, stage.error = "failed", f"{type(exc).__name__}: {exc}"
             session.add(stage)
-            _set_state(session, run, RunState.failed, error=f"stage {stage_index} failed: {type(exc).__name__}: {exc}")
+            set_state(session, run, RunState.failed, error=f"stage {stage_index} failed: {type(exc).__name__}: {exc}")
         events.announce(run_id)
         raise
     with session_scope() as session:
@@ -613,14 +614,14 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
         run.stages_done += 1
         replan = False
         if run.episodes_done >= run.total_episodes:
-            _set_state(session, run, RunState.done)
+            set_state(session, run, RunState.done)
         elif run.control == RunControl.stop:  # the stage boundary is the safe point for a requested stop / pause
             _stop(session, run)
         elif run.control == RunControl.pause:
             run.control = RunControl.none
-            _set_state(session, run, RunState.paused)
+            set_state(session, run, RunState.paused)
         else:
-            _set_state(session, run, RunState.planning)
+            set_state(session, run, RunState.planning)
             replan = True
     events.announce(run_id)
     if replan:
