@@ -102,32 +102,19 @@ def _pointing_at(data_dir: Path, database_url: str | None, redis_url: str | None
     """Point this process (settings, engines, Redis client) at a throw-away deployment; restore after."""
     from learningflow import events
     from learningflow.auth.settings import get_auth_settings
-    from learningflow.settings import get_settings
+    from learningflow.settings import get_settings, scoped_environ
     from learningflow.store.db import engine_for
 
-    keys = ("LEARNINGFLOW_DATA_DIR", "DATABASE_URL", "REDIS_URL", "LEARNINGFLOW_ADMIN_PASSWORD")
-    saved = {k: os.environ.get(k) for k in keys}
     env = {"LEARNINGFLOW_DATA_DIR": str(data_dir), "LEARNINGFLOW_ADMIN_PASSWORD": secrets.token_urlsafe(16)}
     env |= {"DATABASE_URL": database_url} if database_url else {}
     env |= {"REDIS_URL": redis_url} if redis_url else {}
-    for k in keys:
-        os.environ.pop(k, None)
-    os.environ.update(env)
 
     def reset() -> None:
         for cache in (get_settings, get_auth_settings, engine_for, events._redis):
             cache.cache_clear()
 
-    reset()
-    try:
+    with scoped_environ({"DATABASE_URL": None, "REDIS_URL": None, **env}, reset):
         yield env
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-        reset()
 
 
 def _prepare(name: str) -> tuple[int, str]:

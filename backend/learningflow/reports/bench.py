@@ -23,25 +23,15 @@ CELLS = ("empty/normal", "low/normal", "medium/aggressive", "high/mixed")
 @contextmanager
 def _fresh_data_dir(path: Path):
     """Point settings and engines at `path` for the duration, then restore the caller's."""
-    from learningflow.settings import get_settings
+    from learningflow.settings import get_settings, scoped_environ
     from learningflow.store.db import engine_for
 
-    saved = {k: os.environ.get(k) for k in ("LEARNINGFLOW_DATA_DIR", "DATABASE_URL", "REDIS_URL")}
-    os.environ["LEARNINGFLOW_DATA_DIR"] = str(path)
-    os.environ.pop("DATABASE_URL", None)
-    os.environ.pop("REDIS_URL", None)
-    get_settings.cache_clear()
-    engine_for.cache_clear()
-    try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
+    def reset() -> None:
         get_settings.cache_clear()
         engine_for.cache_clear()
+
+    with scoped_environ({"LEARNINGFLOW_DATA_DIR": str(path), "DATABASE_URL": None, "REDIS_URL": None}, reset):
+        yield
 
 
 def _seed(n_episodes: int, stage_episodes: int) -> tuple[int, str]:
