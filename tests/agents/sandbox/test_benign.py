@@ -7,27 +7,30 @@ from pathlib import Path
 import pytest
 from learningflow.agents.sandbox import check_reward, compile_reward
 from learningflow.sim.reward_state import RewardState
+from learningflow.sim.scenarios import default_reward_code
 
-BENIGN = sorted((Path(__file__).parent / "benign").glob("*.py"))
+# The corpus files plus the shipped default reward, read from the package rather than copied.
+BENIGN = {p.stem: p.read_text() for p in sorted((Path(__file__).parent / "benign").glob("*.py"))}
+BENIGN["default_merging"] = default_reward_code("merging")
 
 
-@pytest.mark.parametrize("path", BENIGN, ids=[p.stem for p in BENIGN])
-def test_benign_program_is_accepted(path: Path, states: list[RewardState]) -> None:
-    report = check_reward(path.read_text(), "merging", states)
+@pytest.mark.parametrize("name", sorted(BENIGN))
+def test_benign_program_is_accepted(name: str, states: list[RewardState]) -> None:
+    report = check_reward(BENIGN[name], "merging", states)
     assert report.ok, report.errors
     assert report.component_ranges
 
 
-@pytest.mark.parametrize("path", BENIGN, ids=[p.stem for p in BENIGN])
-def test_benign_program_matches_plain_python(path: Path, states: list[RewardState]) -> None:
+@pytest.mark.parametrize("name", sorted(BENIGN))
+def test_benign_program_matches_plain_python(name: str, states: list[RewardState]) -> None:
     """The sandbox changes nothing about the numbers a correct program computes."""
     import math
 
     import numpy as np
 
-    code = path.read_text()
+    code = BENIGN[name]
     namespace: dict[str, object] = {"math": math, "np": np}
-    exec(compile(code, str(path), "exec"), namespace)
+    exec(compile(code, f"<{name}>", "exec"), namespace)
     plain = namespace["reward"]
     program = compile_reward(code)
     for s in states:
