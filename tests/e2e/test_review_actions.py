@@ -155,6 +155,12 @@ def test_narrow_screen_candidates_ranking_and_keyboard_approve(browser, sqlite_s
     page.locator("#toggle-diff").click()  # unified diff instead of side by side
     expect(page.locator("#reward-diff .lf-unified-view")).to_be_visible()
     expect(page.locator("#toggle-diff")).to_have_attribute("aria-pressed", "true")
+    # Off the network, Approve says the server is unreachable and decides nothing.
+    page.context.set_offline(True)
+    page.locator("#approve").click()
+    expect(page.locator("#action-error")).to_contain_text("not reachable")
+    assert sqlite_stack.run(run_id)["decisions"] == []
+    page.context.set_offline(False)
     # Tab to the Approve button and press Enter: the review actions work without a mouse.
     page.locator("#approve").focus()
     page.keyboard.press("Enter")

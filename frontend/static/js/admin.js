@@ -10,7 +10,8 @@
       method,
       headers: body ? { "Content-Type": "application/json" } : {},
       body: body ? JSON.stringify(body) : undefined,
-    });
+    }).catch(() => null);
+    if (!res) return { ok: false, status: 0, data: { detail: "the server is not reachable: nothing was changed" } };
     let data = null;
     try { data = await res.json(); } catch (_) { /* an empty or HTML body: the status says enough */ }
     return { ok: res.ok, status: res.status, data };

@@ -16,7 +16,8 @@
   async function post(path, body) {
     const res = await fetch(path, {
       method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
-    });
+    }).catch(() => null);
+    if (!res) return { ok: false, status: 0, data: { detail: "the server is not reachable: nothing was decided; try again when back online" } };
     const data = await res.json().catch(() => ({}));
     return { ok: res.ok, status: res.status, data };
   }

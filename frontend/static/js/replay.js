@@ -61,7 +61,8 @@
 
   async function open(id) {
     stop();
-    const res = await fetch(`/api/replays/${id}`);
+    const res = await fetch(`/api/replays/${id}`).catch(() => null);
+    if (!res) { $("replay-error").textContent = `could not load replay ${id}: the server is not reachable`; return; }
     if (!res.ok) { $("replay-error").textContent = `could not load replay ${id} (${res.status})`; return; }
     replay = await res.json();
     replay.bounds = bounds(replay.data);
@@ -89,7 +90,8 @@
       if ($("replay-cell").value) body.cell = $("replay-cell").value;
       const res = await fetch(`/api/runs/${runId}/replays`, {
         method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
-      });
+      }).catch(() => null);
+      if (!res) { $("replay-error").textContent = "the server is not reachable: try again when back online"; return; }
       const data = await res.json().catch(() => ({}));
       if (!res.ok) {
         $("replay-error").textContent = typeof data.detail === "string" ? data.detail

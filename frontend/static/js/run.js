@@ -116,7 +116,9 @@
 
   async function control(path, method, body) {
     $("control-error").textContent = "";
-    const res = await fetch(path, { method, headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) });
+    const res = await fetch(path, { method, headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) })
+      .catch(() => null);
+    if (!res) { $("control-error").textContent = "the server is not reachable: try again when back online"; return; }
     const data = await res.json().catch(() => ({}));
     if (!res.ok) { $("control-error").textContent = typeof data.detail === "string" ? data.detail : `failed (${res.status})`; return; }
     setState(data);
@@ -141,7 +143,8 @@
   document.addEventListener("toggle", async (ev) => {
     const box = ev.target;
     if (!box.classList || !box.classList.contains("call") || !box.open || box.dataset.loaded) return;
-    const res = await fetch(`/api/agent-calls/${box.dataset.callId}`);
+    const res = await fetch(`/api/agent-calls/${box.dataset.callId}`).catch(() => null);
+    if (!res || !res.ok) return; // offline or gone: opening the call again retries
     const data = await res.json();
     const body = box.querySelector(".call-text");
     body.textContent = "";
@@ -220,7 +223,8 @@
     const res = await fetch(`/api/runs/${runId}/evaluations`, {
       method: "POST", headers: { "Content-Type": "application/json" },
       body: JSON.stringify({ episodes_per_cell: Number($("evaluate-episodes").value) }),
-    });
+    }).catch(() => null);
+    if (!res) { $("evaluate-error").textContent = "the server is not reachable: try again when back online"; return; }
     const data = await res.json().catch(() => ({}));
     if (!res.ok) {
       const detail = Array.isArray(data.detail) ? data.detail.map((d) => d.msg).join("; ") : data.detail;
