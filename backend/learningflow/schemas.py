@@ -7,7 +7,7 @@ from typing import Literal
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from learningflow.rl.presets import METHODS, get_preset
-from learningflow.rl.settings import Algorithm, EpsSchedule
+from learningflow.rl.settings import REWARD_INTERVAL, Algorithm, EpsSchedule
 from learningflow.sim.scenarios import SCENARIOS
 
 
@@ -28,7 +28,7 @@ class RunCreate(BaseModel):
     reward_candidates: int = Field(default=1, ge=1, le=16)  # K reward programs per round
     rank_episodes: int = Field(default=4, ge=1, le=1000)  # short evaluation per candidate when K > 1
     reward_interval: int = Field(
-        default=1000,
+        default=REWARD_INTERVAL,
         ge=1,
         le=1_000_000,
         description="N_R: episodes between reward revisions; the curriculum is re-planned every stage "

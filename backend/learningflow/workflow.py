@@ -162,15 +162,17 @@ def build_memory(session: Session, run: Run) -> Memory:
         ).first()
         final = decision.final_code if decision else proposal.reward_code
         edited = decision is not None and decision.action == "edit_approve"
-        memory.stages.append(summarize_stage(stage.index, proposal.curriculum_cell, eps, code_hash(final)))
-        memory.reward_versions.append(
-            RewardVersion(
-                stage_index=stage.index,
-                code=final,
-                code_hash=code_hash(final),
-                author=f"reviewer {decision.actor}" if edited else proposal.team_label,
+        digest = code_hash(final)
+        memory.stages.append(summarize_stage(stage.index, proposal.curriculum_cell, eps, digest))
+        if not memory.reward_versions or memory.reward_versions[-1].code_hash != digest:  # a new program only
+            memory.reward_versions.append(
+                RewardVersion(
+                    stage_index=stage.index,
+                    code=final,
+                    code_hash=digest,
+                    author=f"reviewer {decision.actor}" if edited else proposal.team_label,
+                )
             )
-        )
     for proposal, decision in session.exec(
         select(Proposal, Decision)
         .where(Decision.proposal_id == Proposal.id, Proposal.run_id == run.id)

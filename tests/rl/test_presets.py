@@ -129,6 +129,7 @@ def test_curriculum_replans_every_stage_and_reward_every_interval(data_dir, monk
     """N_C = 1 episode, N_R = 2: stages 0 and 2 write a reward, 1 and 3 keep it; eps follows the run's schedule."""
     monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
     from learningflow import workflow
+    from learningflow.reports.export import report_data
     from learningflow.reports.series import run_series
     from learningflow.reports.views import proposal_view
     from learningflow.schemas import RunCreate
@@ -160,6 +161,10 @@ def test_curriculum_replans_every_stage_and_reward_every_interval(data_dir, monk
             assert view["reward_revised"] == (p.stage_index % 2 == 0)
             if p.stage_index in (1, 3):
                 assert p.reward_code == p.base_reward_code and view["diff"] == ""
+        # Reward versions are distinct programs, not stages: the curriculum-only rounds add none.
+        versions = [v.stage_index for v in workflow.build_memory(s, run).reward_versions]
+        assert versions[0] == 0 and set(versions) <= {0, 2}
+        assert [v["stage_index"] for v in report_data(s, run_id)["reward_versions"]] == versions
         assert proposal_view(props[1], run)["next_reward_stage"] == 2
         assert proposal_view(props[3], run)["next_reward_stage"] is None
         streamed = [

@@ -15,7 +15,7 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from learningflow.rl.presets import METHODS
-from learningflow.rl.settings import ALGORITHMS
+from learningflow.rl.settings import ALGORITHMS, REWARD_INTERVAL
 from learningflow.sim.scenarios import SCENARIOS
 
 
@@ -76,7 +76,7 @@ def train(
         100, min=1, help="Episodes per stage (the paper revises the curriculum every N_C=100 episodes)."
     ),
     reward_interval: int = typer.Option(
-        1000, "--reward-every", min=1, help="Episodes between reward revisions (the paper's N_R=1000)."
+        REWARD_INTERVAL, "--reward-every", min=1, help="Episodes between reward revisions (the paper's N_R=1000)."
     ),
     eps_start: float = typer.Option(0.3, min=0, max=1, help="eps of the curriculum at stage 0."),
     eps_decay: float = typer.Option(0.8, min=0, max=1, help="eps is multiplied by this every stage."),

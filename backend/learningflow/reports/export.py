@@ -60,7 +60,7 @@ def report_data(session: Session, run_id: int, points: int = REPORT_POINTS) -> d
     cells = {p["id"]: p["curriculum_cell"] for p in props}
     for st in stages:
         d = decided.get(st.proposal_id)
-        if d is not None:
+        if d is not None and (not versions or versions[-1]["code_hash"] != d.code_hash):  # a new program only
             versions.append({"stage_index": st.index, "code_hash": d.code_hash, "code": d.final_code, "by": d.actor})
         stage_rows.append(
             {

@@ -10,12 +10,14 @@ from __future__ import annotations
 
 import json
 import math
+from functools import cache
 
 from sqlalchemy import Integer, case, func, select
 from sqlmodel import Session
 
 from learningflow.reports import rollup
 from learningflow.rl.presets import stage_eps
+from learningflow.rl.settings import EpsSchedule
 from learningflow.store.models import Episode, EpisodeRollup, Run
 
 MAX_POINTS = 1500
@@ -33,10 +35,11 @@ def bin_width(n_episodes: int, max_points: int = MAX_POINTS) -> int:
 def run_series(session: Session, run_id: int, max_points: int = MAX_POINTS) -> dict:
     """Binned curves: counts per outcome, mean return, mean of every component, eps, curriculum timeline."""
     run = session.get(Run, run_id)
-    schedule = run.eps_schedule if run else {}
+    method, schedule = (run.method, EpsSchedule.model_validate(run.eps_schedule)) if run else ("learningflow", {})
 
+    @cache
     def eps_of(stage: int) -> float:
-        return stage_eps(run.method if run else "learningflow", stage, schedule)
+        return stage_eps(method, stage, schedule)
 
     conn = session.connection()
     n, last = conn.execute(select(func.count(), func.max(_ep.index)).where(_ep.run_id == run_id)).one()

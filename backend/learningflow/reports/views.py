@@ -33,9 +33,9 @@ def run_view(run: Run) -> dict:
     }
 
 
-def proposal_view(proposal: Proposal, run: Run | None = None) -> dict:
+def proposal_view(proposal: Proposal, run: Run) -> dict:
     """A proposal with `stale` (the run moved on past the stage it was made for) and `actionable`."""
-    moved_on = run is not None and (proposal.stage_index != run.stages_done or run.state in TERMINAL_STATES)
+    moved_on = proposal.stage_index != run.stages_done or run.state in TERMINAL_STATES
     pending = proposal.status == ProposalStatus.pending
     stale = proposal.status == ProposalStatus.stale or (pending and moved_on)
     return {
@@ -44,7 +44,7 @@ def proposal_view(proposal: Proposal, run: Run | None = None) -> dict:
         "stage_index": proposal.stage_index,
         "status": "stale" if stale else proposal.status,
         "stale": stale,
-        "actionable": pending and not stale and (run is None or run.state == RunState.awaiting_review),
+        "actionable": pending and not stale and run.state == RunState.awaiting_review,
         "team_label": proposal.team_label,
         "curriculum_cell": proposal.curriculum_cell,
         "curriculum_analysis": proposal.curriculum_analysis,
@@ -60,10 +60,8 @@ def proposal_view(proposal: Proposal, run: Run | None = None) -> dict:
     }
 
 
-def _reward_round(proposal: Proposal, run: Run | None) -> dict:
+def _reward_round(proposal: Proposal, run: Run) -> dict:
     """Whether the proposal's round wrote a reward program, and if not, the stage of the next revision."""
-    if run is None:
-        return {"reward_revised": True, "next_reward_stage": None}
     preset, stages = get_preset(run.method), total_stages(run)
 
     def revises(i: int) -> bool:

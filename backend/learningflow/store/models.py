@@ -8,6 +8,8 @@ from enum import StrEnum
 from sqlalchemy import JSON, Column, Text, UniqueConstraint
 from sqlmodel import Field, SQLModel
 
+from learningflow.rl.settings import REWARD_INTERVAL
+
 
 def utcnow() -> datetime:
     return datetime.now(UTC)
@@ -67,7 +69,7 @@ class Run(SQLModel, table=True):
     algorithm: str = Field(default="ppo", max_length=10)  # ppo / a2c / dqn / sac
     reward_candidates: int = 1  # K reward programs drawn per planning round
     rank_episodes: int = 4  # episodes of the short evaluation ranking them when K > 1
-    reward_interval: int = 1000  # N_R: episodes between reward revisions (a stage, N_C episodes, re-plans the cell)
+    reward_interval: int = REWARD_INTERVAL  # N_R: episodes between reward revisions
     eps_schedule: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))  # rl.settings.EpsSchedule
     created_at: datetime = Field(default_factory=utcnow)
     updated_at: datetime = Field(default_factory=utcnow)

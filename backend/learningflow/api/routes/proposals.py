@@ -20,7 +20,7 @@ def read_proposal(proposal_id: int, session: SessionDep) -> dict:
     if proposal is None:
         raise workflow.NotFound(f"proposal {proposal_id} does not exist")
     calls = [c.model_dump(exclude={"prompt", "response"}) for c in agent_calls(session, proposal_id)]
-    return {**proposal_view(proposal), "agent_calls": calls}
+    return {**proposal_view(proposal, workflow.get_run(session, proposal.run_id)), "agent_calls": calls}
 
 
 @router.post("/{proposal_id}/approve")

@@ -30,7 +30,7 @@ def read_run(run_id: int, session: SessionDep) -> dict:
     proposal = latest_proposal(session, run_id)
     return {
         **run_view(run),
-        "latest_proposal": proposal_view(proposal) if proposal else None,
+        "latest_proposal": proposal_view(proposal, run) if proposal else None,
         "decisions": [decision_view(d) for d in decisions(session, run_id)],
     }
 
@@ -43,9 +43,9 @@ def resume_run(run_id: int, actor: ActorDep, dispatcher: DispatcherDep) -> dict:
 
 @router.get("/{run_id}/proposals")
 def list_proposals(run_id: int, session: SessionDep) -> list[dict]:
-    workflow.get_run(session, run_id)
+    run = workflow.get_run(session, run_id)
     rows = session.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.id)).all()
-    return [proposal_view(p) for p in rows]
+    return [proposal_view(p, run) for p in rows]
 
 
 @router.get("/{run_id}/episodes")
