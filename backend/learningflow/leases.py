@@ -78,23 +78,28 @@ class Heartbeat:
 
     @classmethod
     def stage(cls, stage_id: int) -> Heartbeat:
+        """A training stage's heartbeat, four beats per stage lease."""
         return cls(Stage, stage_id, "heartbeat_at", lease_settings().stage_lease_s / 4)
 
     @classmethod
     def planning(cls, run_id: int) -> Heartbeat:
+        """A planning round's heartbeat on its run, four beats per planning lease."""
         return cls(Run, run_id, "updated_at", lease_settings().plan_lease_s / 4)
+
+    def _touch(self) -> None:
+        try:
+            with session_scope() as session:
+                row = col(self.table.id) == self.row_id
+                session.exec(update(self.table).where(row).values({self.column: utcnow()}))
+        except Exception as exc:  # database briefly away: try again next beat
+            log.warning("heartbeat of %s %s failed: %s", self.table.__tablename__, self.row_id, exc)
 
     def _beat(self) -> None:
         while not self._stop.wait(self.interval_s):
-            try:
-                with session_scope() as session:
-                    session.exec(
-                        update(self.table).where(col(self.table.id) == self.row_id).values({self.column: utcnow()})
-                    )
-            except Exception as exc:  # database briefly away: try again next beat
-                log.warning("heartbeat of %s %s failed: %s", self.table.__tablename__, self.row_id, exc)
+            self._touch()
 
     def __enter__(self) -> Heartbeat:
+        self._touch()  # at once: time spent queued before the work started must not count against the lease
         self._thread.start()
         return self
 

@@ -23,8 +23,11 @@ _WORD = re.compile(r"[A-Z]?[a-z0-9]+|[A-Z]+(?![a-z])")
 
 
 def is_secret_name(name: str) -> bool:
-    """Whether a field or parameter called `name` should never be shown."""
-    return any(word.lower() in SECRET_WORDS for word in _WORD.findall(name))
+    """Whether a field or parameter called `name` should never be shown.
+
+    A name ending in `_env` ("api_key_env") holds the *name* of an environment variable, never its value."""
+    words = [word.lower() for word in _WORD.findall(name)]
+    return bool(words) and words[-1] != "env" and any(word in SECRET_WORDS for word in words)
 
 
 def redact_url(value: str) -> str:

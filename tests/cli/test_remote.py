@@ -8,7 +8,7 @@ from typer.testing import CliRunner
 
 from tests.support.stack import free_port
 
-NAME = "remote cli run"
+NAME = "remote [cli] run"  # brackets: shown as typed, never read as rich markup
 
 
 @pytest.fixture(scope="module")
@@ -32,10 +32,12 @@ def _cli(stack, token: str | None, *args: str, url: str | None = None):
 def test_review_loop_through_the_cli(sqlite_stack, tokens, tmp_path):
     stack, admin, viewer = sqlite_stack, tokens["admin"], tokens["viewer"]
     args = ["--name", NAME, "--total-episodes", "4", "--stage-episodes", "4", "--approval-mode", "manual"]
-    started = _cli(stack, admin, "start", *args)
+    started = _cli(stack, admin, "start", *args, "--reward-every", "8", "--eps-start", "0.5")
     assert started.exit_code == 0, started.output
     run_id = int(started.stdout.strip())
-    assert stack.run(run_id)["name"] == NAME
+    created = stack.run(run_id)
+    assert created["name"] == NAME and created["reward_interval"] == 8
+    assert created["eps_schedule"] == {"start": 0.5, "decay": 0.8, "floor": 0.05}  # the rest: server defaults
 
     stack.wait_state(run_id, "awaiting_review", timeout=60)
     proposal = stack.run(run_id)["latest_proposal"]["id"]

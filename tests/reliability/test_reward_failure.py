@@ -106,7 +106,9 @@ def test_a_long_planning_round_is_not_taken_for_a_lost_one(data_dir, monkeypatch
     monkeypatch.setenv("LEARNINGFLOW_PLAN_LEASE_S", "0.4")
     queue = RecordingDispatcher()
     run = workflow.create_run(RunCreate(name="slow planner", total_episodes=4, stage_episodes=4), queue)
-    with leases.Heartbeat.planning(run.id):  # a round (say a slow LLM) outlasting the lease twice over
+    time.sleep(0.6)  # queued longer than the lease before a worker takes the round: that must not count
+    with leases.Heartbeat.planning(run.id):
+        assert leases.recover_stalled(queue) == []  # a round (say a slow LLM) outlasting the lease twice over
         time.sleep(1.0)
         assert leases.recover_stalled(queue) == []
     time.sleep(0.6)  # the round's worker went silent: now the sweep queues the round again

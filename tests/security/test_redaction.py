@@ -6,7 +6,7 @@ from urllib.parse import quote
 
 import pytest
 from learningflow.agents.providers.settings import LLMSettings
-from learningflow.api.routes.admin_pages import settings_sections
+from learningflow.api.routes.admin_pages import load_llm_settings, settings_sections
 from learningflow.api.templating import templates
 from learningflow.auth.service import Principal
 from learningflow.auth.settings import AuthSettings
@@ -80,13 +80,14 @@ def test_unset_secrets_say_so_and_the_llm_key_is_read_from_its_variable(monkeypa
     values = {s["title"]: s["rows"] for s in sections}
     assert values["Accounts and sessions"]["admin_password"] == UNSET
     assert values["LLM connection"]["api_key"] == UNSET
+    assert values["LLM connection"]["api_key_env"] == "MY_LLM_KEY"  # the variable's name, so the admin knows it
     assert values["Server"]["database (effective)"] == f"sqlite:///{tmp_path / 'learningflow.db'}"
 
 
 def test_secret_names_are_whole_words():
     for name in ("secret_key", "admin_password", "api_token", "apiKey", "OPENAI_API_KEY", "db-passwd", "credentials"):
         assert is_secret_name(name), name
-    for name in ("max_tokens", "keyboard_layout", "monkey", "database_url", "session_hours", "passage"):
+    for name in ("max_tokens", "keyboard_layout", "monkey", "database_url", "session_hours", "passage", "api_key_env"):
         assert not is_secret_name(name), name
 
 
@@ -113,3 +114,9 @@ def test_urls_without_secrets_are_unchanged():
     for url in ("sqlite:////var/lib/lf/learningflow.db", "redis://localhost:6379/0", "https://example.org/?page=2"):
         assert redact_url(url) == url
     assert redact_url("postgresql://user@host/db") == "postgresql://user@host/db"  # no password to hide
+
+
+def test_llm_settings_that_do_not_parse_show_why_without_their_value(monkeypatch):
+    monkeypatch.setenv("LEARNINGFLOW_LLM_PRICES", "{not json sk-secret-123")
+    llm, error = load_llm_settings()
+    assert llm is None and "prices" in error and "sk-secret-123" not in error

@@ -14,6 +14,7 @@ import typer
 from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
+from rich.text import Text
 
 DEFAULT_URL = "http://127.0.0.1:8000"
 TIMEOUT_S = 30.0
@@ -159,6 +160,11 @@ def whoami(ctx: typer.Context) -> None:
     out.print(f"{me['username']} ({me['role']}) via {me['via']} at {ctx.obj[0]}", markup=False, highlight=False)
 
 
+def _cells(*values) -> list[Text]:
+    """Table cells as plain text: a server value such as "[bold]" is shown, never read as rich markup."""
+    return [Text(str(v)) for v in values]
+
+
 @app.command()
 def runs(ctx: typer.Context) -> None:
     """List the runs on the server, newest first."""
@@ -168,9 +174,8 @@ def runs(ctx: typer.Context) -> None:
         return
     table = Table("id", "name", "method", "state", "episodes")
     for r in rows:
-        table.add_row(
-            str(r["id"]), escape(r["name"]), r["method"], r["state"], f"{r['episodes_done']}/{r['total_episodes']}"
-        )
+        done = f"{r['episodes_done']}/{r['total_episodes']}"
+        table.add_row(*_cells(r["id"], r["name"], r["method"], r["state"], done))
     out.print(table)
 
 
@@ -180,7 +185,7 @@ def _scto(evaluation: dict) -> Table:
     for c in evaluation["cells"]:
         n = c.get("episodes") or 0
         pct = [f"{100 * c.get(o, 0) / n:.1f}" if n else "-" for o in ("success", "collision", "timeout")]
-        table.add_row(c["scenario"], c["density"], *pct)
+        table.add_row(*_cells(c["scenario"], c["density"], *pct))
     return table
 
 
@@ -221,9 +226,18 @@ def start(
     total_episodes: Annotated[int | None, typer.Option(help="Episode budget of the run.")] = None,
     stage_episodes: Annotated[int | None, typer.Option(help="Episodes per stage.")] = None,
     approval_mode: Annotated[str | None, typer.Option(help="manual, auto_curriculum or auto.")] = None,
+    reward_interval: Annotated[
+        int | None, typer.Option("--reward-every", help="Episodes between reward revisions (N_R; 1000 by default).")
+    ] = None,
+    eps_start: Annotated[float | None, typer.Option(help="eps of the curriculum at stage 0.")] = None,
+    eps_decay: Annotated[float | None, typer.Option(help="eps is multiplied by this every stage.")] = None,
+    eps_floor: Annotated[float | None, typer.Option(help="eps never goes below this.")] = None,
 ) -> None:
     """Start a run (POST /api/runs) and print its id; options left out take the server's defaults."""
+    eps = {"start": eps_start, "decay": eps_decay, "floor": eps_floor}
     given = {
+        "reward_interval": reward_interval,
+        "eps_schedule": {k: v for k, v in eps.items() if v is not None} or None,
         "name": name,
         "method": method,
         "algorithm": algorithm,
@@ -268,9 +282,7 @@ def pending(
         return
     table = Table("proposal", "run", "name", "stage", "cell", "team")
     for r, p in found:
-        table.add_row(
-            str(p["id"]), str(r["id"]), escape(r["name"]), str(p["stage_index"]), p["curriculum_cell"], p["team_label"]
-        )
+        table.add_row(*_cells(p["id"], r["id"], r["name"], p["stage_index"], p["curriculum_cell"], p["team_label"]))
     out.print(table)
 
 

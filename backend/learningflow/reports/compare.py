@@ -10,8 +10,8 @@ from learningflow.reports import export
 from learningflow.sim.curriculum import DENSITIES
 from learningflow.store.models import Run
 
-MAX_RUNS = 8  # as on the compare page
-COMPARE_POINTS = 600  # bins per curve, as on the compare page
+MAX_RUNS = 8  # runs in one comparison (page and reports)
+COMPARE_POINTS = 600  # bins per curve of each run (page and reports)
 
 
 def chosen_ids(run_ids: list[int]) -> list[int]:
@@ -59,8 +59,10 @@ def side_by_side(reports: list[dict]) -> dict:
 
 
 def to_html(data: dict) -> str:
+    """The comparison as one self-contained HTML file (plotly, charts and styles inline)."""
     return export.to_html(data, "compare_report.html")
 
 
 def to_markdown(data: dict) -> str:
+    """The comparison as Markdown (tables; the curves stay in the HTML and JSON reports)."""
     return export.to_markdown(data, "compare_report.md.j2")

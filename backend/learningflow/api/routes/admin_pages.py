@@ -11,6 +11,7 @@ import os
 from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse
 from pydantic import BaseModel, ValidationError
+from pydantic_settings import SettingsError
 from sqlmodel import select
 
 from learningflow.agents.providers.settings import LLMSettings
@@ -38,6 +39,8 @@ def load_llm_settings() -> tuple[LLMSettings | None, str]:
         return LLMSettings(), ""
     except ValidationError as exc:  # the settings hide their input in errors: no key can leak here
         return None, "; ".join(err["msg"] for err in exc.errors())
+    except SettingsError as exc:  # a value that does not parse (e.g. bad JSON); the message names the field only
+        return None, str(exc)
 
 
 def settings_sections(
@@ -57,6 +60,7 @@ def settings_sections(
 
 @router.get("/admin", response_class=HTMLResponse)
 def admin_page(request: Request, session: SessionDep, principal: PrincipalDep):
+    """Users and the effective settings (read-only, secrets redacted); admins only (auth.policy)."""
     users = [user_view(u) for u in session.exec(select(User).order_by(User.id)).all()]
     llm, llm_error = load_llm_settings()
     sections = settings_sections(get_settings(), get_auth_settings(), llm, lease_settings(), llm_error)
@@ -69,4 +73,5 @@ def admin_page(request: Request, session: SessionDep, principal: PrincipalDep):
 
 @router.get("/account", response_class=HTMLResponse)
 def account_page(request: Request, session: SessionDep, principal: PrincipalDep):
+    """The caller's own API tokens (create, revoke)."""
     return templates.TemplateResponse(request, "account.html", {"tokens": list_tokens(principal, session)})

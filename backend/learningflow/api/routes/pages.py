@@ -176,7 +176,7 @@ def proposal_page(proposal_id: int, request: Request, session: SessionDep):
 
 @router.get("/compare", response_class=HTMLResponse)
 def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int], Query()] = []):  # noqa: B006
-    chosen = [workflow.get_run(session, run_id) for run_id in list(dict.fromkeys(runs))[: compare.MAX_RUNS]]
+    chosen = [workflow.get_run(session, run_id) for run_id in (compare.chosen_ids(runs) if runs else [])]
     all_runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
     series = {r.id: run_series(session, r.id, max_points=compare.COMPARE_POINTS) for r in chosen}
     evaluations = {r.id: evaluation_view(session, r.id) for r in chosen}
