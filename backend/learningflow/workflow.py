@@ -11,7 +11,7 @@ import traceback
 from dataclasses import asdict
 from pathlib import Path
 from types import SimpleNamespace
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 from sqlalchemy import insert, update
 from sqlalchemy.exc import OperationalError
@@ -47,6 +47,7 @@ from learningflow.store.models import (
     utcnow,
 )
 
+Row = TypeVar("Row")
 
 class WorkflowError(Exception):
     status_code = 400
@@ -114,11 +115,16 @@ def stage_done(run_id: int, stage_index: int) -> bool:
         return stage is not None and stage.state == "done"
 
 
+def get_row(session: Session, table: type[Row], row_id: int, what: str) -> Row:
+    """The row of `table` with this id, or NotFound naming it ("proposal 7 does not exist")."""
+    row = session.get(table, row_id)
+    if row is None:
+        raise NotFound(f"{what} {row_id} does not exist")
+    return row
+
+
 def get_run(session: Session, run_id: int) -> Run:
-    run = session.get(Run, run_id)
-    if run is None:
-        raise NotFound(f"run {run_id} does not exist")
-    return run
+    return get_row(session, Run, run_id, "run")
 
 
 def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
@@ -410,9 +416,7 @@ def _pause(run_id: int, reason: str, calls, label: str) -> None:
 
 def _claim_pending(session: Session, proposal_id: int, new_status: ProposalStatus) -> tuple[Proposal, Run]:
     """Move a pending proposal to its decided status atomically, or raise a clear 404/409."""
-    proposal = session.get(Proposal, proposal_id)
-    if proposal is None:
-        raise NotFound(f"proposal {proposal_id} does not exist")
+    proposal = get_row(session, Proposal, proposal_id, "proposal")
     run = get_run(session, proposal.run_id)
     if proposal.status == ProposalStatus.pending and (
         proposal.stage_index != run.stages_done or run.state in TERMINAL_STATES

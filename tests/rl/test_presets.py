@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import pytest
 from learningflow.rl.presets import PRESETS, get_preset, stage_kwargs
 from sqlmodel import select
@@ -39,6 +41,15 @@ def test_reward_is_revised_every_reward_interval_episodes():
     ar5 = get_preset("autoreward_iter5")  # at each training start, whatever the interval
     assert [i for i in range(12) if ar5.revises_reward_at(i, 12, 1, 1000)] == [0, 2, 4, 6, 8, 10]
     assert not any(get_preset("vanilla").revises_reward_at(i, 4, 1, 1) for i in range(4))
+
+
+def test_next_reward_revision_is_the_next_stage_that_revises():
+    for preset in PRESETS.values():
+        for stages, stage_episodes, interval in itertools.product((1, 7, 25), (1, 3, 30, 100), (1, 7, 100, 1000)):
+            for i in range(stages):
+                args = (stages, stage_episodes, interval)
+                later = (j for j in range(i + 1, stages) if preset.revises_reward_at(j, *args))
+                assert preset.next_reward_revision(i, *args) == next(later, None), (preset.name, i, args)
 
 
 def test_eps_schedule_is_checked_with_clear_errors():

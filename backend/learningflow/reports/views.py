@@ -62,13 +62,11 @@ def proposal_view(proposal: Proposal, run: Run) -> dict:
 
 def _reward_round(proposal: Proposal, run: Run) -> dict:
     """Whether the proposal's round wrote a reward program, and if not, the stage of the next revision."""
-    preset, stages = get_preset(run.method), total_stages(run)
-
-    def revises(i: int) -> bool:
-        return preset.revises_reward_at(i, stages, run.stage_episodes, run.reward_interval)
-
-    later = (i for i in range(proposal.stage_index + 1, stages) if revises(i))
-    return {"reward_revised": revises(proposal.stage_index), "next_reward_stage": next(later, None)}
+    preset, args = get_preset(run.method), (total_stages(run), run.stage_episodes, run.reward_interval)
+    return {
+        "reward_revised": preset.revises_reward_at(proposal.stage_index, *args),
+        "next_reward_stage": preset.next_reward_revision(proposal.stage_index, *args),
+    }
 
 
 def decision_view(d: Decision) -> dict:

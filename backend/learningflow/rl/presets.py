@@ -54,6 +54,20 @@ class MethodPreset(BaseModel):
         start, previous_start = stage_index * stage_episodes, (stage_index - 1) * stage_episodes
         return start // reward_interval > previous_start // reward_interval  # a multiple of N_R was crossed
 
+    def next_reward_revision(
+        self, stage_index: int, total_stages: int, stage_episodes: int, reward_interval: int
+    ) -> int | None:
+        """The first stage after `stage_index` that revises the reward, or None (computed, not searched)."""
+        if not self.agents:
+            return None
+        if self.reward_iterations is not None:  # the next training start
+            per = self.stages_per_training(total_stages)
+            after = (stage_index // per + 1) * per
+        else:  # the first stage starting at or after the next multiple of N_R: ceil(m * N_R / N_C)
+            multiple = (stage_index * stage_episodes) // reward_interval + 1
+            after = max(stage_index + 1, -(-multiple * reward_interval // stage_episodes))
+        return after if after < total_stages else None
+
     def fresh_policy_at(self, stage_index: int, total_stages: int) -> bool:
         """AutoReward starts every training after the first from a fresh policy."""
         return (

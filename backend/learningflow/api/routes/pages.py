@@ -165,9 +165,7 @@ def proposal_panel(run_id: int, request: Request, session: SessionDep):
 
 @router.get("/proposals/{proposal_id}", response_class=HTMLResponse)
 def proposal_page(proposal_id: int, request: Request, session: SessionDep):
-    proposal = session.get(Proposal, proposal_id)
-    if proposal is None:
-        raise workflow.NotFound(f"proposal {proposal_id} does not exist")
+    proposal = workflow.get_row(session, Proposal, proposal_id, "proposal")
     run = workflow.get_run(session, proposal.run_id)
     return templates.TemplateResponse(
         request, "proposal.html", {"run": run_view(run), "proposal": proposal_view(proposal, run)}

@@ -16,9 +16,7 @@ router = APIRouter(prefix="/api/proposals", tags=["proposals"])
 
 @router.get("/{proposal_id}")
 def read_proposal(proposal_id: int, session: SessionDep) -> dict:
-    proposal = session.get(Proposal, proposal_id)
-    if proposal is None:
-        raise workflow.NotFound(f"proposal {proposal_id} does not exist")
+    proposal = workflow.get_row(session, Proposal, proposal_id, "proposal")
     calls = [c.model_dump(exclude={"prompt", "response"}) for c in agent_calls(session, proposal_id)]
     return {**proposal_view(proposal, workflow.get_run(session, proposal.run_id)), "agent_calls": calls}
 

@@ -128,7 +128,5 @@ def create_replay(run_id: int, body: ReplayCreate) -> dict:
 
 @router.get("/api/replays/{replay_id}")
 def read_replay(replay_id: int, session: SessionDep) -> dict:
-    replay = session.get(Replay, replay_id)
-    if replay is None:
-        raise workflow.NotFound(f"replay {replay_id} does not exist")
+    replay = workflow.get_row(session, Replay, replay_id, "replay")
     return replay_view(replay, with_data=True)

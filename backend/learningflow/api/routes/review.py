@@ -49,9 +49,7 @@ def rejected_edit(check: dict) -> JSONResponse:
 
 @router.post("/api/proposals/{proposal_id}/validate")
 def validate(proposal_id: int, body: CodeCheck, session: SessionDep) -> dict:
-    proposal = session.get(Proposal, proposal_id)
-    if proposal is None:
-        raise workflow.NotFound(f"proposal {proposal_id} does not exist")
+    proposal = workflow.get_row(session, Proposal, proposal_id, "proposal")
     scenario = workflow.get_run(session, proposal.run_id).scenario
     return check_edit(body.reward_code, scenario)
 
@@ -80,7 +78,5 @@ def list_agent_calls(run_id: int, session: SessionDep) -> list[dict]:
 
 @router.get("/api/agent-calls/{call_id}")
 def read_agent_call(call_id: int, session: SessionDep) -> dict:
-    call = session.get(AgentCall, call_id)
-    if call is None:
-        raise workflow.NotFound(f"agent call {call_id} does not exist")
+    call = workflow.get_row(session, AgentCall, call_id, "agent call")
     return agent_call_view(call, with_text=True)

@@ -6,11 +6,12 @@ from fastapi import APIRouter
 from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import select
 
+from learningflow import workflow
 from learningflow.api.deps import PrincipalDep, SessionDep
 from learningflow.auth import service
 from learningflow.auth.passwords import MAX_LENGTH
 from learningflow.store.models import Role, User
-from learningflow.workflow import Conflict, NotFound, WorkflowError
+from learningflow.workflow import Conflict, WorkflowError
 
 router = APIRouter(prefix="/api/users", tags=["users"])
 
@@ -50,9 +51,7 @@ def create_user(body: UserCreate, session: SessionDep) -> dict:
 
 @router.patch("/{user_id}")
 def update_user(user_id: int, body: UserUpdate, principal: PrincipalDep, session: SessionDep) -> dict:
-    user = session.get(User, user_id)
-    if user is None:
-        raise NotFound(f"user {user_id} does not exist")
+    user = workflow.get_row(session, User, user_id, "user")
     if user.id == principal.user_id and (body.disabled or (body.role and body.role != Role.admin)):
         raise WorkflowError("you cannot demote or disable your own account; ask another admin")
     if body.role is not None:
