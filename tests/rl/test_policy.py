@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import numpy as np
 import pytest
 from learningflow.rl.algorithms import build_model
 from learningflow.rl.envs import build_vec_env
@@ -56,3 +57,27 @@ def test_unknown_setting_lists_valid_keys():
         parse_settings(AlgoSettings, {"lr": 1e-3})
     with pytest.raises(ValueError, match="algorithm"):
         parse_settings(AlgoSettings, {"algorithm": "trpo"})
+
+
+def test_configure_torch_skips_distribution_checks_without_changing_a_sample(env):
+    """The checks configure_torch turns off only validate: the same seed draws the same actions and log-probs."""
+    import torch
+    from learningflow.rl.torch_setup import configure_torch
+
+    model = build_model(AlgoSettings(n_steps=32, batch_size=16, n_epochs=1), env, seed=0)
+    obs = torch.as_tensor(np.stack([env.observation_space.sample() for _ in range(8)]))
+    before = torch.distributions.Distribution._validate_args
+    draws = []
+    try:
+        for validate in (True, False):
+            torch.distributions.Distribution.set_default_validate_args(validate)
+            torch.manual_seed(3)
+            with torch.no_grad():
+                draws.append(model.policy(obs))
+        configure_torch()
+        assert torch.distributions.Distribution._validate_args is False
+        assert torch.get_num_threads() == 1
+    finally:
+        torch.distributions.Distribution.set_default_validate_args(before)
+    (a1, v1, lp1), (a2, v2, lp2) = draws
+    assert torch.equal(a1, a2) and torch.equal(v1, v2) and torch.equal(lp1, lp2)

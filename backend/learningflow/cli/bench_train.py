@@ -4,7 +4,8 @@ SB3 PPO on stock highway-fast-v0 with the same settings, and evaluation episodes
 Run: `learningflow bench train [--json]` or `python -m learningflow.cli.bench_train [--json]`.
 Setup (env start, model build, a warm-up rollout) is not timed. The three setups take turns, ROUNDS times,
 each turn ROLLOUTS rollouts and updates; a rate is timesteps over the wall time of `learn`, and every figure
-(rates and the per-round ratios) is the median over the rounds.
+(rates and the per-round ratios) is the median over the rounds. In the same turns the 1- and 2-env vec envs are
+stepped with random actions and no learner: `env_scaling_2v1` is what any synchronous learner could reach here.
 """
 
 from __future__ import annotations
@@ -17,17 +18,18 @@ import time
 from pathlib import Path
 from statistics import median
 
-import torch
+import numpy as np
 
 from learningflow.rl.algorithms import build_model
 from learningflow.rl.checkpoint import TrainState, save_checkpoint
 from learningflow.rl.envs import build_vec_env
 from learningflow.rl.evaluation import evaluate_matrix
 from learningflow.rl.settings import AlgoSettings
+from learningflow.rl.torch_setup import configure_torch
 
 CELL = "high/random"
 ROLLOUTS = 2  # PPO rollouts (n_steps per env, then an update) per measurement: 256 timesteps with one env
-ROUNDS = 8  # alternating 1-env / 2-env measurements; each figure is the median over the rounds
+ROUNDS = 12  # alternating 1-env / 2-env measurements; each figure is the median over the rounds
 EVAL_EPISODES = 3  # per cell, 2 scenarios x 4 densities
 
 
@@ -74,18 +76,29 @@ def _stock(settings: AlgoSettings):
     return model, env
 
 
+def _env_rate(env, steps: int) -> float:
+    """Timesteps/s of stepping `env` with random actions and no learner (actions drawn before the clock starts)."""
+    actions = [np.stack([env.action_space.sample() for _ in range(env.num_envs)]) for _ in range(steps)]
+    t0 = time.perf_counter()
+    for action in actions:
+        env.step(action)
+    return steps * env.num_envs / (time.perf_counter() - t0)
+
+
 def _ratio(top: list[float], bottom: list[float]) -> list[float]:
     return [t / b for t, b in zip(top, bottom, strict=True)]
 
 
 def run(json_output: bool = False) -> dict:
-    torch.set_num_threads(1)
+    configure_torch()
     settings = AlgoSettings()  # the paper's PPO
-    envs, models = {}, {}
+    envs, models, bare = {}, {}, {}
     try:
         for n in (1, 2):
             envs[n] = build_vec_env("overtaking", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=n)
             models[n] = build_model(settings, envs[n], seed=0)
+            bare[n] = build_vec_env("overtaking", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=n)
+            bare[n].reset()
         models["stock"], envs["stock"] = _stock(settings)
         for key, model in models.items():
             model.learn(settings.n_steps * envs[key].num_envs)  # warm-up: first resets, first update
@@ -93,16 +106,20 @@ def run(json_output: bool = False) -> dict:
         # both sides of a ratio alike; every figure is the median over the rounds.
         rates: dict = {key: [] for key in models}
         cores: dict = {key: [] for key in models}
+        env_rates: dict = {n: [] for n in bare}
         for _ in range(ROUNDS):
             for key, model in models.items():
                 rate, used = _learn_rate(model, envs[key])
                 rates[key].append(rate)
                 cores[key].append(used)
+            for n, env in bare.items():
+                env_rates[n].append(_env_rate(env, ROLLOUTS * settings.n_steps))
     finally:
-        for env in envs.values():
+        for env in [*envs.values(), *bare.values()]:
             env.close()
     model = models[1]
     scaling, vs_stock = _ratio(rates[2], rates[1]), _ratio(rates[1], rates["stock"])
+    env_scaling = _ratio(env_rates[2], env_rates[1])
     with tempfile.TemporaryDirectory(prefix="lf-bench-") as tmp:
         ckpt = Path(tmp) / "policy.zip"
         save_checkpoint(model, TrainState(algorithm="ppo", scenario="overtaking"), ckpt)
@@ -115,6 +132,9 @@ def run(json_output: bool = False) -> dict:
         "scaling_2v1_min": round(min(scaling), 2),
         "scaling_2v1_max": round(max(scaling), 2),
         "ratio_vs_stock": round(median(vs_stock), 2),
+        "env_only_1env_steps_s": round(median(env_rates[1]), 1),
+        "env_only_2env_steps_s": round(median(env_rates[2]), 1),
+        "env_scaling_2v1": round(median(env_scaling), 2),
         "cores_used_1env": round(median(cores[1]), 2),
         "cores_used_2env": round(median(cores[2]), 2),
         "eval_episodes_s": round(matrix.episodes_per_second, 2),

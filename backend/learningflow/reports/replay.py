@@ -43,14 +43,13 @@ def _frame(env, reward: float) -> dict:
 
 def record_episode(checkpoint: Path, scenario: str, cell: str, seed: int) -> dict:
     """One deterministic-policy episode of `checkpoint` in `cell`, frame by frame."""
-    import torch
-
     from learningflow.rl.actions import ACTION_WRAPPERS
     from learningflow.rl.algorithms import ALGO_CLASSES
     from learningflow.rl.checkpoint import read_checkpoint
+    from learningflow.rl.torch_setup import configure_torch
     from learningflow.sim.scenarios import make_env
 
-    torch.set_num_threads(1)
+    configure_torch()
     ckpt = read_checkpoint(Path(checkpoint))
     model = ALGO_CLASSES[ckpt.state.algorithm].load(io.BytesIO(ckpt.model), device="cpu")
     env = make_env(scenario, cell=cell)

@@ -65,12 +65,11 @@ def evaluate_cell(
     checkpoint: str, scenario: str, density: str, episodes: int, seed: int, env_config: dict | None = None
 ) -> CellResult:
     """Run `episodes` deterministic-policy episodes of one cell and count the outcomes."""
-    import torch
-
     from learningflow.rl.algorithms import ALGO_CLASSES
+    from learningflow.rl.torch_setup import configure_torch
     from learningflow.sim.scenarios import make_env
 
-    torch.set_num_threads(1)
+    configure_torch()
     start = time.monotonic()
     ckpt = read_checkpoint(Path(checkpoint))
     model = ALGO_CLASSES[ckpt.state.algorithm].load(io.BytesIO(ckpt.model), device="cpu")

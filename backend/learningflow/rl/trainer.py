@@ -10,13 +10,12 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import torch
-
 from learningflow.rl.algorithms import ALGO_CLASSES, build_model
 from learningflow.rl.checkpoint import CheckpointError, TrainState, load_model, read_checkpoint, save_checkpoint
 from learningflow.rl.envs import build_vec_env
 from learningflow.rl.recording import EpisodeSink, StageCallback
 from learningflow.rl.settings import AlgoSettings
+from learningflow.rl.torch_setup import configure_torch
 from learningflow.sim.scenarios import SCENARIOS
 
 __all__ = ["CheckpointError", "StageResult", "StageSpec", "train_stage"]
@@ -59,9 +58,7 @@ def train_stage(spec: StageSpec, sink: EpisodeSink) -> StageResult:
     """One stage of training under one reward program and one approved curriculum cell."""
     if spec.episodes < 1:
         raise ValueError(f"a stage needs at least one episode, got {spec.episodes}")
-    torch.set_num_threads(1)
-    if spec.deterministic:
-        torch.use_deterministic_algorithms(True)
+    configure_torch(deterministic=spec.deterministic)
     prior = read_checkpoint(spec.checkpoint_in) if spec.checkpoint_in is not None else None
     settings = spec.algo or AlgoSettings()
     algorithm = prior.state.algorithm if prior else settings.algorithm
