@@ -5,7 +5,9 @@ Run: `learningflow bench train [--json]` or `python -m learningflow.cli.bench_tr
 Setup (env start, model build, a warm-up rollout) is not timed. The three setups take turns, ROUNDS times,
 each turn ROLLOUTS rollouts and updates; a rate is timesteps over the wall time of `learn`, and every figure
 (rates and the per-round ratios) is the median over the rounds. In the same turns the 1- and 2-env vec envs are
-stepped with random actions and no learner: `env_scaling_2v1` is what any synchronous learner could reach here.
+stepped with random actions and no learner: `env_scaling_2v1` is what the machine gives the env stepping alone.
+The learner's batched forward pass costs about the same for 2 envs as for 1, so the cheaper the learner, the
+closer `scaling_2v1` comes down to `env_scaling_2v1`.
 """
 
 from __future__ import annotations
