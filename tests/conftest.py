@@ -5,8 +5,9 @@ from __future__ import annotations
 import uuid
 
 import pytest
+from learningflow.cli.local_processes import answers
 
-from tests.support.stack import answers, running_stack
+from tests.support.stack import running_stack
 
 
 @pytest.fixture
@@ -46,8 +47,7 @@ def postgres_redis_stack(tmp_path_factory):
     if shutil.which("redis-server") is None:
         pytest.skip("redis-server is not installed")
     import sqlalchemy as sa
-
-    from tests.reliability.processes import PrivateRedis
+    from learningflow.cli.local_processes import PrivateRedis
 
     schema = f"lf_test_{uuid.uuid4().hex[:8]}"
     admin = sa.create_engine("postgresql+psycopg://postgres@127.0.0.1:5432/test")

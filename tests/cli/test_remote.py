@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import pytest
+from learningflow.cli.local_processes import free_port
 from learningflow.cli.main import app
 from typer.testing import CliRunner
-
-from tests.support.stack import free_port
 
 NAME = "remote [cli] run"  # brackets: shown as typed, never read as rich markup
 

@@ -1,15 +1,15 @@
-"""Real processes the fault tests start, kill and restart: Celery workers, a private Redis, a TCP cut-off."""
+"""Real processes the fault tests start, kill and restart: Celery workers and a TCP cut-off (a private Redis:
+`learningflow.cli.local_processes.PrivateRedis`)."""
 
 from __future__ import annotations
 
-import shutil
 import socket
 import subprocess
 import threading
-import time
-from pathlib import Path
 
-from tests.support.stack import REPO, Stack, answers, free_port
+from learningflow.cli.local_processes import free_port
+
+from tests.support.stack import REPO, Stack
 
 
 def start_worker(stack: Stack, name: str) -> subprocess.Popen:
@@ -18,47 +18,6 @@ def start_worker(stack: Stack, name: str) -> subprocess.Popen:
 
     log = open(stack.logs / f"{name}.log", "w")  # noqa: SIM115 (closed with the process)
     return subprocess.Popen(worker_command(1), env=stack.env, cwd=REPO, stdout=log, stderr=subprocess.STDOUT)
-
-
-def stop(proc: subprocess.Popen) -> None:
-    if proc.poll() is None:
-        proc.terminate()
-        try:
-            proc.wait(timeout=15)
-        except subprocess.TimeoutExpired:
-            proc.kill()
-            proc.wait()
-
-
-class PrivateRedis:
-    """A redis-server of our own on a free loopback port, without persistence (a restart loses everything)."""
-
-    def __init__(self, workdir: Path):
-        exe = shutil.which("redis-server")
-        if exe is None:
-            raise RuntimeError("redis-server is not installed")
-        self.exe, self.workdir, self.port = exe, workdir, free_port()
-        self.proc: subprocess.Popen | None = None
-
-    @property
-    def url(self) -> str:
-        return f"redis://127.0.0.1:{self.port}/0"
-
-    def start(self) -> None:
-        self.workdir.mkdir(parents=True, exist_ok=True)
-        cmd = [self.exe, "--port", str(self.port), "--bind", "127.0.0.1", "--save", "", "--appendonly", "no"]
-        self.proc = subprocess.Popen(cmd, cwd=self.workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-        deadline = time.monotonic() + 10
-        while not answers("127.0.0.1", self.port):
-            if time.monotonic() > deadline:
-                raise RuntimeError("private redis did not start")
-            time.sleep(0.05)
-
-    def kill(self) -> None:
-        if self.proc is not None:
-            self.proc.kill()
-            self.proc.wait()
-            self.proc = None
 
 
 class CutOff:

@@ -6,9 +6,10 @@ import time
 import uuid
 
 import pytest
+from learningflow.cli.local_processes import answers
 
 from tests.reliability.processes import CutOff
-from tests.support.stack import answers, running_stack
+from tests.support.stack import running_stack
 
 pytestmark = pytest.mark.postgres
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import time
 
 import pytest
+from learningflow.cli.local_processes import PrivateRedis
 
-from tests.reliability.processes import PrivateRedis
 from tests.support.stack import running_stack
 from tests.test_api_flow import _read_events
 

@@ -9,8 +9,9 @@ import signal
 
 import pytest
 import sqlalchemy as sa
+from learningflow.cli.local_processes import PrivateRedis, stop_processes
 
-from tests.reliability.processes import PrivateRedis, start_worker, stop
+from tests.reliability.processes import start_worker
 from tests.support.stack import running_stack
 
 LEASE = {"LEARNINGFLOW_STAGE_LEASE_S": "3"}  # s: a silent worker loses its stage quickly in tests
@@ -67,7 +68,7 @@ def kill_mid_stage_and_recover(stack, episodes: int = 16) -> None:
         state = stack.run(run["id"])
         assert state["episodes_done"] == episodes and state["state"] in {"awaiting_review", "planning"}
     finally:
-        stop(worker)
+        stop_processes([worker])
 
 
 def test_sigkill_mid_stage_with_the_filesystem_broker(tmp_path):

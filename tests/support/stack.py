@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import os
 import secrets
-import socket
 import subprocess
 import sys
 import time
@@ -12,22 +11,9 @@ from contextlib import contextmanager
 from pathlib import Path
 
 import httpx
+from learningflow.cli.local_processes import free_port, stop_processes
 
 REPO = Path(__file__).resolve().parents[2]
-
-
-def free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def answers(host: str, port: int) -> bool:
-    try:
-        with socket.create_connection((host, port), timeout=1):
-            return True
-    except OSError:
-        return False
 
 
 ADMIN = "admin"
@@ -151,13 +137,7 @@ def running_stack(data_dir: Path, extra_env: dict[str, str] | None = None, worke
         stack.wait_for(lambda: _healthy(stack), timeout=60, interval=0.2, what="server health")
         yield stack
     finally:
-        for p in procs:
-            p.terminate()
-        for p in procs:
-            try:
-                p.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs)
         stack.http.close()
         stack.anonymous.close()
 

@@ -29,6 +29,8 @@ from pathlib import Path
 
 import httpx
 
+from learningflow.cli.local_processes import PrivateRedis, answers, free_port, stop_processes
+
 PG_ADMIN_URL = os.environ.get("LEARNINGFLOW_BENCH_PG", "postgresql+psycopg://postgres@127.0.0.1:5432/test")
 CLIENTS = 100
 RATE = 50.0  # episodes/s written while the clients listen
@@ -37,28 +39,10 @@ BATCH = 10  # episodes per transaction, as StageCallback flushes them
 INGEST_EPISODES = 5000
 
 
-def _answers(port: int) -> bool:
-    import socket
-
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=1):
-            return True
-    except OSError:
-        return False
-
-
-def _free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
 @contextmanager
 def _postgres_schema() -> Iterator[str | None]:
     """A private schema on the local PostgreSQL (dropped afterwards), or None if none answers."""
-    if not _answers(5432):
+    if not answers("127.0.0.1", 5432):
         yield None
         return
     import sqlalchemy as sa
@@ -78,23 +62,15 @@ def _postgres_schema() -> Iterator[str | None]:
 @contextmanager
 def _private_redis(workdir: Path) -> Iterator[str | None]:
     """A redis-server of our own on a free loopback port, or None if it is not installed."""
-    exe = shutil.which("redis-server")
-    if exe is None:
+    if shutil.which("redis-server") is None:
         yield None
         return
-    port = _free_port()
-    cmd = [exe, "--port", str(port), "--bind", "127.0.0.1", "--save", "", "--appendonly", "no"]
-    proc = subprocess.Popen(cmd, cwd=workdir, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    redis = PrivateRedis(workdir)
+    redis.start()
     try:
-        deadline = time.monotonic() + 10
-        while not _answers(port):
-            if time.monotonic() > deadline:
-                raise RuntimeError("the private redis-server did not start")
-            time.sleep(0.05)
-        yield f"redis://127.0.0.1:{port}/0"
+        yield redis.url
     finally:
-        proc.kill()
-        proc.wait()
+        redis.kill()
 
 
 @contextmanager
@@ -267,7 +243,7 @@ def measure_sse(clients: int = CLIENTS, rate: float = RATE, seconds: float = SEC
         _pointing_at(Path(tmp), pg, redis_url) as env,
     ):
         run_id, token = _prepare("sse bench")
-        port = _free_port()
+        port = free_port()
         log = open(Path(tmp) / "server.log", "w")  # noqa: SIM115 (closed below)
         server = subprocess.Popen(
             server_command("127.0.0.1", port), env={**os.environ, **env}, stdout=log, stderr=subprocess.STDOUT
@@ -282,11 +258,7 @@ def measure_sse(clients: int = CLIENTS, rate: float = RATE, seconds: float = SEC
                 )
             )
         finally:
-            server.terminate()
-            try:
-                server.wait(timeout=15)
-            except subprocess.TimeoutExpired:
-                server.kill()
+            stop_processes([server])
             log.close()
     latencies = [1000 * (t - written[i]) for got in received for i, ts in got.items() for t in ts[:1]]
     missed = sum(total - len(got) for got in received)

@@ -10,6 +10,7 @@ import time
 
 import httpx
 
+from learningflow.cli.local_processes import stop_processes
 from learningflow.settings import get_settings
 
 
@@ -97,14 +98,7 @@ def run_embedded(
 
     def stop(*_args) -> None:
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # a second Ctrl-C must not interrupt the shutdown
-        for child in children:
-            if child.poll() is None:
-                child.send_signal(signal.SIGTERM)  # warm shutdown for Celery, graceful for uvicorn
-        for child in children:
-            try:
-                child.wait(timeout=30)
-            except subprocess.TimeoutExpired:
-                child.kill()
+        stop_processes(children, timeout_s=30)
         print("LearningFlow Studio stopped.", flush=True)
         sys.exit(0)
 

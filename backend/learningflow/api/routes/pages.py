@@ -15,7 +15,9 @@ from learningflow import workflow
 from learningflow.api.deps import DispatcherDep, SessionDep
 from learningflow.api.routes.reports import replay_view
 from learningflow.api.templating import templates
-from learningflow.api.views import (
+from learningflow.reports import compare
+from learningflow.reports.series import run_series
+from learningflow.reports.views import (
     agent_call_view,
     audit_trail,
     evaluation_view,
@@ -25,8 +27,6 @@ from learningflow.api.views import (
     run_agent_calls,
     run_view,
 )
-from learningflow.reports import compare
-from learningflow.reports.series import run_series
 from learningflow.rl.presets import PRESETS
 from learningflow.rl.settings import ALGORITHMS
 from learningflow.schemas import RunCreate

@@ -7,7 +7,7 @@ from fastapi import APIRouter
 from learningflow import workflow
 from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
 from learningflow.api.routes.review import check_edit, rejected_edit
-from learningflow.api.views import agent_calls, proposal_view
+from learningflow.reports.views import agent_calls, proposal_view
 from learningflow.schemas import Approve, Reject
 from learningflow.store.models import Proposal
 

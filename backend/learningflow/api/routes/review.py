@@ -10,7 +10,7 @@ from pydantic import BaseModel, ConfigDict, Field
 
 from learningflow import workflow
 from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
-from learningflow.api.views import agent_call_view, audit_trail, run_agent_calls, run_view
+from learningflow.reports.views import agent_call_view, audit_trail, run_agent_calls, run_view
 from learningflow.schemas import RunAction, RunUpdate
 from learningflow.store.models import AgentCall, ApprovalMode, Proposal
 

@@ -7,7 +7,7 @@ from sqlmodel import select
 
 from learningflow import workflow
 from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
-from learningflow.api.views import decision_view, decisions, latest_proposal, proposal_view, run_view
+from learningflow.reports.views import decision_view, decisions, latest_proposal, proposal_view, run_view
 from learningflow.schemas import RunCreate
 from learningflow.store.models import Episode, Proposal, Run
 
