@@ -14,7 +14,7 @@ import sys
 import pytest
 
 KEYS = {
-    "train": {"scaling_2v1", "ratio_vs_stock", "eval_episodes_s"},
+    "train": {"scaling_2v1", "ratio_vs_stock", "eval_episodes_s", "env_scaling_2v1"},
     "serve": {"sse_p99_ms", "ingest_episodes_per_s", "run_page_ms_200k"},
     "sim": {"ratio_mpc_overhead"},
     "sandbox": set(),
