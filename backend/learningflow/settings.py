@@ -52,18 +52,18 @@ def scoped_environ(values: Mapping[str, str | None], on_change: Callable[[], Non
     `on_change` runs after each switch, e.g. to clear the caches that read the environment.
     """
     saved = {k: os.environ.get(k) for k in values}
+    _set_environ(values)
+    on_change()
+    try:
+        yield
+    finally:
+        _set_environ(saved)
+        on_change()
+
+
+def _set_environ(values: Mapping[str, str | None]) -> None:
     for k, v in values.items():
         if v is None:
             os.environ.pop(k, None)
         else:
             os.environ[k] = v
-    on_change()
-    try:
-        yield
-    finally:
-        for k, v in saved.items():
-            if v is None:
-                os.environ.pop(k, None)
-            else:
-                os.environ[k] = v
-        on_change()

@@ -49,6 +49,7 @@ from learningflow.store.models import (
 
 Row = TypeVar("Row")
 
+
 class WorkflowError(Exception):
     status_code = 400
 

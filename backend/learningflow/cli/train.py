@@ -15,8 +15,10 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from learningflow.rl.presets import METHODS
-from learningflow.rl.settings import ALGORITHMS, REWARD_INTERVAL
+from learningflow.rl.settings import ALGORITHMS, REWARD_INTERVAL, EpsSchedule
 from learningflow.sim.scenarios import SCENARIOS
+
+_EPS = EpsSchedule()  # the CLI shows the run defaults
 
 
 class LocalDispatcher:
@@ -78,9 +80,9 @@ def train(
     reward_interval: int = typer.Option(
         REWARD_INTERVAL, "--reward-every", min=1, help="Episodes between reward revisions (the paper's N_R=1000)."
     ),
-    eps_start: float = typer.Option(0.3, min=0, max=1, help="eps of the curriculum at stage 0."),
-    eps_decay: float = typer.Option(0.8, min=0, max=1, help="eps is multiplied by this every stage."),
-    eps_floor: float = typer.Option(0.05, min=0, max=1, help="eps never goes below this."),
+    eps_start: float = typer.Option(_EPS.start, min=0, max=1, help="eps of the curriculum at stage 0."),
+    eps_decay: float = typer.Option(_EPS.decay, min=0, max=1, help="eps is multiplied by this every stage."),
+    eps_floor: float = typer.Option(_EPS.floor, min=0, max=1, help="eps never goes below this."),
     seed: int = typer.Option(0, min=0, help="Run seed (stage i trains with seed + 1000 i)."),
     team: str = typer.Option("offline", help="Agent team: offline (rule-based, no LLM), openai, replay."),
     name: str = typer.Option("", help="Run name shown in the dashboard."),
