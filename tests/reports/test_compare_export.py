@@ -150,3 +150,22 @@ def test_compare_page_links_the_exports_of_the_chosen_runs(stored):
         assert f'href="/compare/report.{fmt}?{query}"' in page
     empty = stored["client"].get("/compare").text
     assert "/compare/report." not in empty and "pick at least one run and press Compare" in empty
+
+
+def test_compare_page_says_what_is_wrong_with_a_selection(stored):
+    """Too many runs, or one that is gone: the page (not raw JSON) names the problem and keeps the form."""
+    query = "&".join(f"runs={i}" for i in range(1, 10))
+    response = stored["client"].get(f"/compare?{query}")
+    assert response.status_code == 400 and response.headers["content-type"].startswith("text/html")
+    assert "at most 8 runs, 9 were chosen" in response.text and 'id="compare-form"' in response.text
+    gone = stored["client"].get(f"/compare?runs={stored['alpha']}&runs=999999")
+    assert gone.status_code == 404 and "run 999999 does not exist" in gone.text
+
+
+def test_a_run_without_curriculum_shows_no_eps_schedule(stored):
+    """vanilla trains on random target-mix cells (eps 1): its page, report and series say so, not a schedule."""
+    beta, alpha = stored["beta"], stored["alpha"]
+    assert "no curriculum: every episode a random target-mix cell" in stored["client"].get(f"/runs/{beta}").text
+    assert "no curriculum" in stored["client"].get(f"/runs/{beta}/report.md").text
+    assert "eps = max(0.05, 0.3 x 0.8^stage)" in stored["client"].get(f"/runs/{alpha}/report.md").text
+    assert set(stored["client"].get(f"/api/runs/{beta}/series").json()["eps"]) == {1.0}

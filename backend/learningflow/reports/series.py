@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import json
 import math
-from functools import cache
 
 from sqlalchemy import Integer, case, func, select
 from sqlmodel import Session
@@ -35,11 +34,10 @@ def bin_width(n_episodes: int, max_points: int = MAX_POINTS) -> int:
 def run_series(session: Session, run_id: int, max_points: int = MAX_POINTS) -> dict:
     """Binned curves: counts per outcome, mean return, mean of every component, eps, curriculum timeline."""
     run = session.get(Run, run_id)
-    method, schedule = (run.method, EpsSchedule.model_validate(run.eps_schedule)) if run else ("learningflow", {})
+    schedule = EpsSchedule.model_validate(run.eps_schedule)  # once, not per bin
 
-    @cache
     def eps_of(stage: int) -> float:
-        return stage_eps(method, stage, schedule)
+        return stage_eps(run.method, stage, schedule)
 
     conn = session.connection()
     n, last = conn.execute(select(func.count(), func.max(_ep.index)).where(_ep.run_id == run_id)).one()

@@ -25,6 +25,7 @@ def run_view(run: Run) -> dict:
         "stage_episodes": run.stage_episodes,
         "reward_interval": run.reward_interval,
         "eps_schedule": EpsSchedule.model_validate(run.eps_schedule).model_dump(),
+        "curriculum": get_preset(run.method).curriculum,  # False: eps is 1, every episode a target-mix cell
         "active_cell": run.active_cell,
         "timesteps_done": run.timesteps_done,
         "seed": run.seed,

@@ -98,7 +98,7 @@
     }
     if (ids.eps) {
       Plotly.react(ids.eps, [{ x, y: s.eps, name: "eps", mode: "lines", line: { shape: "hv" } }],
-        layout("Curriculum exploration eps", "eps", { yaxis: { range: [0, 0.35], title: { text: "eps" } } }), CONFIG);
+        layout("Curriculum exploration eps", "eps", { yaxis: { range: [0, 1.05 * Math.max(0.3, ...s.eps)], title: { text: "eps" } } }), CONFIG);
     }
     return true;
   }

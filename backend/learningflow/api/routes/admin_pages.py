@@ -12,18 +12,17 @@ from fastapi import APIRouter, Request
 from fastapi.responses import HTMLResponse
 from pydantic import BaseModel, ValidationError
 from pydantic_settings import SettingsError
-from sqlmodel import select
 
 from learningflow.agents.providers.settings import LLMSettings
 from learningflow.api.deps import PrincipalDep, SessionDep
 from learningflow.api.routes.auth import list_tokens
-from learningflow.api.routes.users import user_view
+from learningflow.api.routes.users import list_users
 from learningflow.api.templating import templates
 from learningflow.auth.settings import AuthSettings, get_auth_settings
 from learningflow.leases import LeaseSettings, lease_settings
 from learningflow.redact import redact
 from learningflow.settings import Settings, get_settings
-from learningflow.store.models import Role, User
+from learningflow.store.models import Role
 
 router = APIRouter(include_in_schema=False)
 
@@ -61,7 +60,7 @@ def settings_sections(
 @router.get("/admin", response_class=HTMLResponse)
 def admin_page(request: Request, session: SessionDep, principal: PrincipalDep):
     """Users and the effective settings (read-only, secrets redacted); admins only (auth.policy)."""
-    users = [user_view(u) for u in session.exec(select(User).order_by(User.id)).all()]
+    users = list_users(session)
     llm, llm_error = load_llm_settings()
     sections = settings_sections(get_settings(), get_auth_settings(), llm, lease_settings(), llm_error)
     return templates.TemplateResponse(

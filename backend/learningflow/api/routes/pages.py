@@ -174,7 +174,11 @@ def proposal_page(proposal_id: int, request: Request, session: SessionDep):
 
 @router.get("/compare", response_class=HTMLResponse)
 def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int], Query()] = []):  # noqa: B006
-    chosen = [workflow.get_run(session, run_id) for run_id in (compare.chosen_ids(runs) if runs else [])]
+    error, status = "", 200
+    try:  # a bad selection (too many runs, one that is gone) is said on the page, with the form to fix it
+        chosen = [workflow.get_run(session, run_id) for run_id in (compare.chosen_ids(runs) if runs else [])]
+    except workflow.WorkflowError as exc:
+        chosen, error, status = [], str(exc), exc.status_code
     all_runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
     series = {r.id: run_series(session, r.id, max_points=compare.COMPARE_POINTS) for r in chosen}
     evaluations = {r.id: evaluation_view(session, r.id) for r in chosen}
@@ -185,7 +189,9 @@ def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int
             "runs": [run_view(r) for r in chosen],
             "all_runs": all_runs,
             "chosen_ids": [r.id for r in chosen],
+            "error": error,
             "evaluations": evaluations,
             "series_json": json.dumps({str(k): v for k, v in series.items()}),
         },
+        status_code=status,
     )
