@@ -18,7 +18,9 @@ MASK = "***"
 UNSET = "(not set)"
 # Whole words of a field name (split at _ - . and case changes), so "max_tokens" stays visible
 # while "secret_key", "admin_password", "api_token" and "apiKey" are hidden.
-SECRET_WORDS = frozenset({"key", "apikey", "secret", "password", "passwd", "pwd", "token", "credential", "credentials"})
+SECRET_WORDS = frozenset(
+    {"key", "apikey", "secret", "password", "passwd", "pwd", "token", "credential", "credentials", "authorization"}
+)
 _WORD = re.compile(r"[A-Z]?[a-z0-9]+|[A-Z]+(?![a-z])")
 
 
