@@ -5,24 +5,8 @@
   "use strict";
   const $ = (id) => document.getElementById(id);
 
-  async function call(method, url, body) {
-    const res = await fetch(url, {
-      method,
-      headers: body ? { "Content-Type": "application/json" } : {},
-      body: body ? JSON.stringify(body) : undefined,
-    }).catch(() => null);
-    if (!res) return { ok: false, status: 0, data: { detail: "the server is not reachable: nothing was changed" } };
-    let data = null;
-    try { data = await res.json(); } catch (_) { /* an empty or HTML body: the status says enough */ }
-    return { ok: res.ok, status: res.status, data };
-  }
-
-  function describe(res) { // FastAPI sends a string detail, or a list of field errors for a 422
-    const detail = res.data && res.data.detail;
-    if (typeof detail === "string") return detail;
-    if (Array.isArray(detail)) return detail.map((e) => `${(e.loc || []).slice(-1)[0]}: ${e.msg}`).join("; ");
-    return `request failed (HTTP ${res.status})`;
-  }
+  const call = (method, url, body) => window.LFApi.json(method, url, body, "nothing was changed");
+  const describe = window.LFApi.describe;
 
   const cell = (text, className) => {
     const td = document.createElement("td");

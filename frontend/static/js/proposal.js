@@ -7,20 +7,9 @@
 
   const $ = (id) => document.getElementById(id);
 
-  function describe(data, status) {
-    if (typeof data.detail === "string") return data.detail;
-    if (Array.isArray(data.detail)) return data.detail.map((d) => `${d.loc.slice(-1)[0]}: ${d.msg}`).join("; ");
-    return `request failed (${status})`;
-  }
-
-  async function post(path, body) {
-    const res = await fetch(path, {
-      method: "POST", headers: { "Content-Type": "application/json" }, body: JSON.stringify(body),
-    }).catch(() => null);
-    if (!res) return { ok: false, status: 0, data: { detail: "the server is not reachable: nothing was decided; try again when back online" } };
-    const data = await res.json().catch(() => ({}));
-    return { ok: res.ok, status: res.status, data };
-  }
+  const post = (path, body) =>
+    window.LFApi.json("POST", path, body, "nothing was decided; try again when back online");
+  const describe = window.LFApi.describe;
 
   function showError(text) {
     const el = $("action-error");
@@ -49,7 +38,7 @@
   }
 
   async function decided(result) {
-    if (!result.ok) { showError(describe(result.data, result.status)); return false; }
+    if (!result.ok) { showError(describe(result)); return false; }
     if (current.onDecided) await current.onDecided();
     return true;
   }
@@ -86,7 +75,7 @@
   async function validate() {
     $("edit-result").textContent = "checking…";
     const res = await post(`/api/proposals/${current.id}/validate`, { reward_code: current.editor.getValue() });
-    if (!res.ok) { $("edit-result").textContent = describe(res.data, res.status); return null; }
+    if (!res.ok) { $("edit-result").textContent = describe(res); return null; }
     showCheck(res.data);
     return res.data;
   }
@@ -99,8 +88,8 @@
       const res = await post(`/api/proposals/${current.id}/approve`, {
         reward_code: current.editor.getValue(), comment: $("edit-comment").value,
       });
-      if (res.status === 422 && res.data.errors) { showCheck({ ok: false, errors: res.data.errors }); return; }
-      if (!res.ok) { $("edit-result").textContent = describe(res.data, res.status); return; }
+      if (res.status === 422 && res.data && res.data.errors) { showCheck({ ok: false, errors: res.data.errors }); return; }
+      if (!res.ok) { $("edit-result").textContent = describe(res); return; }
       await decided(res);
     } finally {
       button.disabled = false;
