@@ -14,10 +14,10 @@ from sqlmodel import select
 
 from learningflow import events
 from learningflow.rl.evaluation import matrix_jobs
+from learningflow.runs import Conflict, WorkflowError, get_run, set_state
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
 from learningflow.store.db import session_scope
 from learningflow.store.models import Checkpoint, Evaluation, RunState
-from learningflow.workflow import Conflict, WorkflowError, get_run, set_state
 
 EVALUABLE = {RunState.done, RunState.stopped, RunState.paused, RunState.awaiting_review}
 

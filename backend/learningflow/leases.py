@@ -18,7 +18,7 @@ from sqlalchemy import and_, or_, update
 from sqlmodel import Session, col, select
 
 from learningflow.store.db import session_scope
-from learningflow.store.models import Run, RunState, Stage, utcnow
+from learningflow.store.models import Run, RunState, Stage, StageState, utcnow
 
 log = logging.getLogger(__name__)
 
@@ -45,14 +45,14 @@ def claim_stage(session: Session, stage_id: int) -> bool:
         .where(
             col(Stage.id) == stage_id,
             or_(
-                col(Stage.state) == "queued",
+                col(Stage.state) == StageState.queued,
                 and_(
-                    col(Stage.state) == "running",
+                    col(Stage.state) == StageState.running,
                     or_(col(Stage.heartbeat_at).is_(None), col(Stage.heartbeat_at) < stale),
                 ),
             ),
         )
-        .values(state="running", heartbeat_at=now, attempts=col(Stage.attempts) + 1)
+        .values(state=StageState.running, heartbeat_at=now, attempts=col(Stage.attempts) + 1)
     )
     return claimed.rowcount == 1
 
@@ -121,9 +121,9 @@ def recover_stalled(dispatcher) -> list[tuple[str, int, int]]:
             .where(
                 col(Run.state) == RunState.training,
                 or_(  # a lost train message is rare (queued); a lost worker is not (running)
-                    and_(col(Stage.state) == "queued", col(Stage.heartbeat_at) < plan_stale),
+                    and_(col(Stage.state) == StageState.queued, col(Stage.heartbeat_at) < plan_stale),
                     and_(
-                        col(Stage.state) == "running",
+                        col(Stage.state) == StageState.running,
                         or_(col(Stage.heartbeat_at).is_(None), col(Stage.heartbeat_at) < stage_stale),
                     ),
                 ),

@@ -31,7 +31,7 @@ def _cli(stack, token: str | None, *args: str, url: str | None = None):
 def test_review_loop_through_the_cli(sqlite_stack, tokens, tmp_path):
     stack, admin, viewer = sqlite_stack, tokens["admin"], tokens["viewer"]
     args = ["--name", NAME, "--total-episodes", "4", "--stage-episodes", "4", "--approval-mode", "manual"]
-    started = _cli(stack, admin, "start", *args, "--reward-every", "8", "--eps-start", "0.5")
+    started = _cli(stack, admin, "start", *args, "--reward-interval", "8", "--eps-start", "0.5")
     assert started.exit_code == 0, started.output
     run_id = int(started.stdout.strip())
     created = stack.run(run_id)

@@ -1,11 +1,27 @@
 """A reward program that raises during training: the stage fails cleanly, the run awaits review with the
-traceback, the same code is up for review again, and fixing it trains the stage from scratch."""
+traceback, the same code is up for review again, and fixing it trains the stage from scratch.
+
+The approval check (`reward.check_edit`) would refuse these programs as edits, so they are planted as the
+agents' proposal: code whose failure the dry run's states do not reach gets this far."""
 
 from __future__ import annotations
 
 from sqlmodel import select
 
 from tests.support.dispatch import RecordingDispatcher
+
+
+def propose(proposal_id: int, code: str) -> int:
+    """Make `code` the proposal's own reward program (as if the agents had written it)."""
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Proposal
+
+    with session_scope() as session:
+        proposal = session.get(Proposal, proposal_id)
+        proposal.reward_code = code
+        session.add(proposal)
+    return proposal_id
+
 
 RAISES_LATE = """def reward(state):
     if state.step > 3:
@@ -15,20 +31,20 @@ RAISES_LATE = """def reward(state):
 
 
 def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
-    from learningflow import workflow
+    from learningflow import runs
     from learningflow.schemas import RunCreate
     from learningflow.store.db import session_scope
     from learningflow.store.models import Episode, Proposal, Stage
 
     queue = RecordingDispatcher()
-    run = workflow.create_run(RunCreate(name="bad reward", total_episodes=8, stage_episodes=4), queue)
-    first = workflow.plan(run.id, queue)
-    workflow.approve(first.id, "tester", queue, reward_code=RAISES_LATE)
+    run = runs.create_run(RunCreate(name="bad reward", total_episodes=8, stage_episodes=4), queue)
+    first = runs.plan(run.id, queue)
+    runs.approve(propose(first.id, RAISES_LATE), "tester", queue)
 
-    workflow.run_stage(run.id, 0, queue)  # returns normally: the worker's task ends cleanly
+    runs.run_stage(run.id, 0, queue)  # returns normally: the worker's task ends cleanly
 
     with session_scope() as session:
-        state = workflow.get_run(session, run.id)
+        state = runs.get_run(session, run.id)
         assert state.state == "awaiting_review"
         assert "ZeroDivisionError" in state.error and "Traceback" in state.error
         proposals = session.exec(select(Proposal).where(Proposal.run_id == run.id).order_by(Proposal.id)).all()
@@ -40,10 +56,10 @@ def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
         assert state.episodes_done == 0 and state.stages_done == 0
 
     fixed = RAISES_LATE.replace("return 1.0 / 0.0, {}", 'return 1.0, {"late": 1.0}')
-    workflow.approve(again.id, "tester", queue, reward_code=fixed)
-    workflow.run_stage(run.id, 0, queue)
+    runs.approve(again.id, "tester", queue, reward_code=fixed)
+    runs.run_stage(run.id, 0, queue)
     with session_scope() as session:
-        state = workflow.get_run(session, run.id)
+        state = runs.get_run(session, run.id)
         assert state.stages_done == 1 and state.error == ""
         indices = session.exec(select(Episode.index).where(Episode.run_id == run.id).order_by(Episode.index)).all()
         assert list(indices) == [0, 1, 2, 3]
@@ -62,34 +78,34 @@ HANGS_LATE = """def reward(state):
 
 def test_reward_that_would_hang_is_stopped_by_its_work_budget_and_returns_to_review(data_dir):
     """`while` is refused statically; a long nested loop hits the per-call work budget, not the stage's clock."""
-    from learningflow import workflow
+    from learningflow import runs
     from learningflow.schemas import RunCreate
     from learningflow.store.db import session_scope
     from learningflow.store.models import Episode
 
     queue = RecordingDispatcher()
-    run = workflow.create_run(RunCreate(name="slow reward", total_episodes=4, stage_episodes=4), queue)
-    workflow.approve(workflow.plan(run.id, queue).id, "tester", queue, reward_code=HANGS_LATE)
-    workflow.run_stage(run.id, 0, queue)  # returns: the worker survives and takes the next task
+    run = runs.create_run(RunCreate(name="slow reward", total_episodes=4, stage_episodes=4), queue)
+    runs.approve(propose(runs.plan(run.id, queue).id, HANGS_LATE), "tester", queue)
+    runs.run_stage(run.id, 0, queue)  # returns: the worker survives and takes the next task
     with session_scope() as session:
-        state = workflow.get_run(session, run.id)
+        state = runs.get_run(session, run.id)
         assert state.state == "awaiting_review"
         assert "more than 10000 loop iterations" in state.error and "line 5" in state.error
         assert session.exec(select(Episode).where(Episode.run_id == run.id)).all() == []
 
 
 def test_a_duplicate_train_message_does_nothing_while_the_stage_is_held(data_dir):
-    from learningflow import leases, workflow
+    from learningflow import leases, runs
     from learningflow.schemas import RunCreate
     from learningflow.store.db import session_scope
     from learningflow.store.models import Stage
 
     queue = RecordingDispatcher()
-    run = workflow.create_run(RunCreate(name="dup", total_episodes=4, stage_episodes=4), queue)
-    stage = workflow.approve(workflow.plan(run.id, queue).id, "tester", queue)
+    run = runs.create_run(RunCreate(name="dup", total_episodes=4, stage_episodes=4), queue)
+    stage = runs.approve(runs.plan(run.id, queue).id, "tester", queue)
     with session_scope() as session:
         assert leases.claim_stage(session, stage.id)  # a live worker holds it (fresh heartbeat)
-    workflow.run_stage(run.id, 0, queue)  # the duplicate: returns at once
+    runs.run_stage(run.id, 0, queue)  # the duplicate: returns at once
     with session_scope() as session:
         held = session.get(Stage, stage.id)
         assert (held.state, held.attempts) == ("running", 1)
@@ -100,12 +116,12 @@ def test_a_duplicate_train_message_does_nothing_while_the_stage_is_held(data_dir
 def test_a_long_planning_round_is_not_taken_for_a_lost_one(data_dir, monkeypatch):
     import time
 
-    from learningflow import leases, workflow
+    from learningflow import leases, runs
     from learningflow.schemas import RunCreate
 
     monkeypatch.setenv("LEARNINGFLOW_PLAN_LEASE_S", "0.4")
     queue = RecordingDispatcher()
-    run = workflow.create_run(RunCreate(name="slow planner", total_episodes=4, stage_episodes=4), queue)
+    run = runs.create_run(RunCreate(name="slow planner", total_episodes=4, stage_episodes=4), queue)
     time.sleep(0.6)  # queued longer than the lease before a worker takes the round: that must not count
     with leases.Heartbeat.planning(run.id):
         assert leases.recover_stalled(queue) == []  # a round (say a slow LLM) outlasting the lease twice over

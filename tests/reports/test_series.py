@@ -5,7 +5,8 @@ from __future__ import annotations
 import random
 
 import pytest
-from learningflow.reports import rollup, series
+from learningflow.reports import series
+from learningflow.store import rollup
 from learningflow.store.db import session_scope
 from learningflow.store.models import Episode, Run
 from sqlalchemy import delete, insert

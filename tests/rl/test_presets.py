@@ -1,55 +1,10 @@
-"""Method presets: who plans which stage, and whole runs of each preset through the workflow (tiny budgets)."""
+"""Method presets: who plans which stage, and whole runs of each preset through the run state machine (tiny budgets)."""
 
 from __future__ import annotations
 
-import itertools
-
 import pytest
-from learningflow.rl.presets import PRESETS, get_preset, stage_kwargs
+from learningflow.rl.presets import PRESETS
 from sqlmodel import select
-
-
-def test_plans_and_fresh_policies_per_preset():
-    assert [get_preset("vanilla").plans_at(i, 4) for i in range(4)] == [False] * 4
-    assert [get_preset("learningflow").plans_at(i, 4) for i in range(4)] == [True] * 4
-    assert not get_preset("learningflow_no_analysis").with_analysis
-    ar0, ar5 = get_preset("autoreward_iter0"), get_preset("autoreward_iter5")
-    assert [ar0.plans_at(i, 3) for i in range(3)] == [True, False, False]
-    assert [ar5.plans_at(i, 12) for i in range(12)] == [i % 2 == 0 for i in range(12)]
-    assert [ar5.fresh_policy_at(i, 12) for i in range(12)] == [i > 0 and i % 2 == 0 for i in range(12)]
-    assert not any(get_preset("learningflow").fresh_policy_at(i, 5) for i in range(5))
-
-
-def test_stage_kwargs():
-    lf = stage_kwargs("learningflow", "dqn", 1, 4, "ck", {})
-    assert lf["eps"] == pytest.approx(0.24) and lf["pool"] == () and lf["checkpoint_in"] == "ck"
-    assert lf["algo"].algorithm == "dqn"
-    own = stage_kwargs("learningflow", "ppo", 2, 4, "ck", {"start": 0.5, "decay": 0.5, "floor": 0.2})
-    assert own["eps"] == pytest.approx(0.2)  # 0.5 * 0.5**2 = 0.125, held at the floor
-    van = stage_kwargs("vanilla", "ppo", 1, 4, "ck", {"start": 0.5})
-    assert van["eps"] == 1.0 and van["pool"] == ("empty/random", "low/random", "medium/random", "high/random")
-    assert stage_kwargs("autoreward_iter5", "ppo", 2, 12, "ck", {})["checkpoint_in"] is None
-
-
-def test_reward_is_revised_every_reward_interval_episodes():
-    lf = get_preset("learningflow")
-    # The paper: curriculum every N_C=100 episodes (a stage), reward every N_R=1000.
-    assert [i for i in range(25) if lf.revises_reward_at(i, 25, 100, 1000)] == [0, 10, 20]
-    # An interval that is no multiple of the stage: the first stage starting at or after each multiple.
-    assert [i for i in range(10) if lf.revises_reward_at(i, 10, 30, 100)] == [0, 4, 7]
-    assert all(lf.revises_reward_at(i, 5, 20, 10) for i in range(5))  # shorter than a stage: every stage
-    ar5 = get_preset("autoreward_iter5")  # at each training start, whatever the interval
-    assert [i for i in range(12) if ar5.revises_reward_at(i, 12, 1, 1000)] == [0, 2, 4, 6, 8, 10]
-    assert not any(get_preset("vanilla").revises_reward_at(i, 4, 1, 1) for i in range(4))
-
-
-def test_next_reward_revision_is_the_next_stage_that_revises():
-    for preset in PRESETS.values():
-        for stages, stage_episodes, interval in itertools.product((1, 7, 25), (1, 3, 30, 100), (1, 7, 100, 1000)):
-            for i in range(stages):
-                args = (stages, stage_episodes, interval)
-                later = (j for j in range(i + 1, stages) if preset.revises_reward_at(j, *args))
-                assert preset.next_reward_revision(i, *args) == next(later, None), (preset.name, i, args)
 
 
 def test_eps_schedule_is_checked_with_clear_errors():
@@ -81,14 +36,14 @@ class Inline:
     """Runs the follow-up work at once in this process (the workflow's Dispatcher protocol)."""
 
     def plan(self, run_id: int) -> None:
-        from learningflow import workflow
+        from learningflow import runs
 
-        workflow.plan(run_id, self)
+        runs.plan(run_id, self)
 
     def train(self, run_id: int, stage_index: int) -> None:
-        from learningflow import workflow
+        from learningflow import runs
 
-        workflow.run_stage(run_id, stage_index, self)
+        runs.run_stage(run_id, stage_index, self)
 
 
 @pytest.mark.parametrize(
@@ -101,7 +56,7 @@ class Inline:
 )
 def test_preset_run_end_to_end(data_dir, monkeypatch, method, algorithm, episodes):
     monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
-    from learningflow import workflow
+    from learningflow import runs
     from learningflow.schemas import RunCreate
     from learningflow.sim.scenarios import default_reward_code
     from learningflow.store.db import session_scope
@@ -115,7 +70,7 @@ def test_preset_run_end_to_end(data_dir, monkeypatch, method, algorithm, episode
         stage_episodes=1,
         approval_mode="auto",
     )
-    run_id = workflow.create_run(data, Inline()).id
+    run_id = runs.create_run(data, Inline()).id
     with session_scope() as s:
         run = s.get(Run, run_id)
         assert (run.state, run.method, run.algorithm, run.episodes_done) == ("done", method, algorithm, episodes)
@@ -139,7 +94,7 @@ def test_preset_run_end_to_end(data_dir, monkeypatch, method, algorithm, episode
 def test_curriculum_replans_every_stage_and_reward_every_interval(data_dir, monkeypatch):
     """N_C = 1 episode, N_R = 2: stages 0 and 2 write a reward, 1 and 3 keep it; eps follows the run's schedule."""
     monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
-    from learningflow import workflow
+    from learningflow import runs
     from learningflow.reports.export import report_data
     from learningflow.reports.series import run_series
     from learningflow.reports.views import proposal_view
@@ -155,9 +110,9 @@ def test_curriculum_replans_every_stage_and_reward_every_interval(data_dir, monk
         eps_schedule={"start": 0.5, "decay": 0.5, "floor": 0.1},
         approval_mode="auto",
     )
-    run_id = workflow.create_run(data, Inline()).id
+    run_id = runs.create_run(data, Inline()).id
     with session_scope() as s:
-        run = workflow.get_run(s, run_id)
+        run = runs.get_run(s, run_id)
         assert run.state == "done" and run.reward_interval == 2
         props = s.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.stage_index)).all()
         roles = {
@@ -173,7 +128,7 @@ def test_curriculum_replans_every_stage_and_reward_every_interval(data_dir, monk
             if p.stage_index in (1, 3):
                 assert p.reward_code == p.base_reward_code and view["diff"] == ""
         # Reward versions are distinct programs, not stages: the curriculum-only rounds add none.
-        versions = [v.stage_index for v in workflow.build_memory(s, run).reward_versions]
+        versions = [v.stage_index for v in runs.build_memory(s, run).reward_versions]
         assert versions[0] == 0 and set(versions) <= {0, 2}
         assert [v["stage_index"] for v in report_data(s, run_id)["reward_versions"]] == versions
         assert proposal_view(props[1], run)["next_reward_stage"] == 2
@@ -197,7 +152,7 @@ def test_every_preset_is_listed():
 
 
 def test_corrupt_checkpoint_fails_the_stage_clearly_and_keeps_earlier_work(data_dir, monkeypatch):
-    from learningflow import workflow
+    from learningflow import runs
     from learningflow.cli.train import LocalDispatcher
     from learningflow.rl.checkpoint import CheckpointError
     from learningflow.schemas import RunCreate
@@ -207,10 +162,10 @@ def test_corrupt_checkpoint_fails_the_stage_clearly_and_keeps_earlier_work(data_
     monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
     dispatcher = LocalDispatcher()
     data = RunCreate(scenario="overtaking", method="vanilla", total_episodes=2, stage_episodes=1, approval_mode="auto")
-    run_id = workflow.create_run(data, dispatcher).id
+    run_id = runs.create_run(data, dispatcher).id
     while dispatcher.tasks[0] != ("train", run_id, 1):  # run everything up to stage 1's training
         kind, *args = dispatcher.tasks.popleft()
-        (workflow.plan if kind == "plan" else workflow.run_stage)(*args, dispatcher)
+        (runs.plan if kind == "plan" else runs.run_stage)(*args, dispatcher)
     with session_scope() as s:
         ckpt = s.exec(select(Checkpoint).where(Checkpoint.run_id == run_id)).one()
         path, sha = ckpt.path, ckpt.sha256

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 
 class RecordingDispatcher:
-    """The workflow's Dispatcher protocol as a list of what would have been sent."""
+    """The runs package's Dispatcher protocol as a list of what would have been sent."""
 
     def __init__(self) -> None:
         self.sent: list[tuple] = []

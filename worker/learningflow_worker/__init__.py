@@ -1,1 +1,1 @@
-"""Celery app and tasks: thin shells that call the domain core in `learningflow.workflow`."""
+"""Celery app and tasks: thin shells that call the domain core in `learningflow.runs`."""

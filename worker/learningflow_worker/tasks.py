@@ -5,13 +5,13 @@ from __future__ import annotations
 from dataclasses import asdict
 
 from celery.utils.log import get_task_logger
-from learningflow import evaluations, workflow
+from learningflow import evaluations, runs
+from learningflow.queue import CeleryDispatcher
 from learningflow.reports import replay
 from learningflow.rl import evaluation as rl_evaluation
 from sqlalchemy.exc import OperationalError
 
 from learningflow_worker.app import celery_app
-from learningflow_worker.dispatch import CeleryDispatcher
 
 log = get_task_logger(__name__)  # shows in the worker log
 REPLAY_SEED = 0  # the sampled replay of every stage starts from the same traffic, so stages compare
@@ -22,13 +22,13 @@ RETRY = {"autoretry_for": (OperationalError,), "retry_backoff": 2, "retry_backof
 
 @celery_app.task(name="learningflow.plan", **RETRY)
 def plan(run_id: int) -> None:
-    workflow.plan(run_id, CeleryDispatcher())
+    runs.plan(run_id, CeleryDispatcher())
 
 
 @celery_app.task(name="learningflow.train", **RETRY)
 def train(run_id: int, stage_index: int) -> None:
-    workflow.run_stage(run_id, stage_index, CeleryDispatcher())
-    if workflow.stage_done(run_id, stage_index):
+    runs.run_stage(run_id, stage_index, CeleryDispatcher())
+    if runs.stage_done(run_id, stage_index):
         celery_app.send_task("learningflow.record_replay", args=[run_id, stage_index])
 
 

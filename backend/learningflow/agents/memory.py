@@ -7,7 +7,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-OUTCOMES = ("success", "collision", "timeout")
+from learningflow.sim.outcomes import OUTCOMES
 
 
 @dataclass(frozen=True)

@@ -17,6 +17,13 @@ from learningflow.agents.decoding import DecodeError, decode_curriculum
 from learningflow.agents.memory import Memory
 from learningflow.agents.prompts import render, select
 from learningflow.agents.providers import ProviderError
+from learningflow.reward import (
+    RewardCodeError,
+    SandboxEnvironmentError,
+    check_reward,
+    compile_reward,
+    extract_reward_code,
+)
 from learningflow.sim.curriculum import DENSITIES, MOTION_MODES, all_cell_keys
 from learningflow.sim.reward_state import accessible_variables_listing
 from learningflow.sim.scenarios import get_scenario
@@ -166,16 +173,13 @@ def check_reward_reply(text: str, scenario: str, dry_run: bool) -> RewardCandida
     Raises RewardCodeError for anything the agent can fix; SandboxEnvironmentError is left to
     the caller (never blamed on the code).
     """
-    from learningflow.agents import sandbox
-
-    code = sandbox.extract_reward_code(text)
-    check = getattr(sandbox, "check_reward", None)
-    if not dry_run or check is None:
-        sandbox.compile_reward(code)
+    code = extract_reward_code(text)
+    if not dry_run:
+        compile_reward(code)
         return RewardCandidate(index=0, code=code)
-    report = check(code, scenario)
+    report = check_reward(code, scenario)
     if not report.ok:
-        raise sandbox.RewardCodeError("; ".join(report.errors))
+        raise RewardCodeError("; ".join(report.errors))
     ranges = {k: [float(x) for x in v] for k, v in report.component_ranges.items()}
     return RewardCandidate(index=0, code=code, warnings=list(report.warnings), component_ranges=ranges)
 
@@ -197,8 +201,6 @@ def _curriculum(responder, shared, feedback, analysis, ctx, calls) -> tuple[str,
 
 
 def _reward_candidate(index, responder, shared, inputs, ctx, calls) -> RewardCandidate:
-    from learningflow.agents.sandbox import RewardCodeError, SandboxEnvironmentError
-
     error = ""
     for _ in range(ctx.max_reasks + 1):
         text = _call(responder, "reward_generation", shared, {**inputs, "previous_error": error}, ctx, calls)

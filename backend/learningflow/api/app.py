@@ -24,10 +24,11 @@ from learningflow.api.routes import (
     users,
 )
 from learningflow.api.routes import auth as auth_routes
+from learningflow.runs import WorkflowError
+from learningflow.schemas import Health, Scenarios
 from learningflow.settings import get_settings
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
-from learningflow.workflow import WorkflowError
 
 PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 
@@ -46,13 +47,13 @@ def create_app() -> FastAPI:
 
     @app.exception_handler(WorkflowError)
     async def _workflow_error(_request: Request, exc: WorkflowError) -> JSONResponse:
-        return JSONResponse(status_code=exc.status_code, content={"detail": str(exc)})
+        return JSONResponse(status_code=exc.status_code, content=exc.payload())
 
-    @app.get("/health", tags=["meta"])
+    @app.get("/health", tags=["meta"], response_model=Health)
     def health() -> dict:
         return {"status": "ok", "version": __version__}
 
-    @app.get("/api/scenarios", tags=["meta"])
+    @app.get("/api/scenarios", tags=["meta"], response_model=Scenarios)
     def scenarios() -> dict:
         return {"scenarios": list(SCENARIOS), "cells": all_cell_keys()}
 

@@ -13,6 +13,7 @@ from sqlmodel import Session
 from starlette.concurrency import run_in_threadpool
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
+from learningflow.api.templating import templates
 from learningflow.auth import policy, service
 from learningflow.auth.settings import get_auth_settings
 from learningflow.store.db import get_engine
@@ -116,13 +117,6 @@ def clear_login_cookies(response: Response) -> None:
     response.delete_cookie(CSRF_COOKIE, path="/")
 
 
-def template_context(request: Request) -> dict:
-    """Jinja context for every page: the signed-in user and the CSRF token for forms."""
-    principal = getattr(request.state, "user", None)
-    token = service.csrf_token(principal.session_token) if principal and principal.session_token else ""
-    return {"current_user": principal, "csrf_token": token}
-
-
 class BodyLimit:
     """Refuse request bodies over `limit` bytes with a 413 before any route reads them."""
 
@@ -181,8 +175,6 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(Forbidden)
     async def _forbidden(request: Request, exc: Forbidden) -> Response:
         if request.method == "GET" and not request.url.path.startswith("/api/") and _wants_html(request):
-            from learningflow.api.templating import templates  # templating imports this module
-
             return templates.TemplateResponse(request, "forbidden.html", {"detail": str(exc)}, status_code=403)
         return JSONResponse({"detail": str(exc)}, status_code=403)
 

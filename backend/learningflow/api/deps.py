@@ -11,8 +11,9 @@ from sqlmodel import Session
 
 from learningflow.api.auth import NotAuthenticated
 from learningflow.auth.service import Principal
+from learningflow.queue import CeleryDispatcher
+from learningflow.runs import Dispatcher
 from learningflow.store.db import get_engine
-from learningflow.workflow import Dispatcher
 
 
 def get_session() -> Iterator[Session]:
@@ -32,8 +33,6 @@ def close_quietly(session: Session) -> None:
 
 
 def get_dispatcher() -> Dispatcher:
-    from learningflow_worker.dispatch import CeleryDispatcher
-
     return CeleryDispatcher()
 
 

@@ -2,17 +2,24 @@
 
 from __future__ import annotations
 
+from fastapi import Request
 from fastapi.templating import Jinja2Templates
 from markdown_it import MarkdownIt
 from markupsafe import Markup
 
-from learningflow.api.auth import template_context
-from learningflow.auth import policy
+from learningflow.auth import policy, service
 from learningflow.auth.service import Principal
 from learningflow.settings import get_settings
 from learningflow.store.models import Role
 
 _markdown = MarkdownIt("commonmark", {"html": False})  # raw HTML in agent output is escaped
+
+def template_context(request: Request) -> dict:
+    """Jinja context for every page: the signed-in user and the CSRF token for forms."""
+    principal = getattr(request.state, "user", None)
+    token = service.csrf_token(principal.session_token) if principal and principal.session_token else ""
+    return {"current_user": principal, "csrf_token": token}
+
 
 templates = Jinja2Templates(
     directory=str(get_settings().frontend_dir / "templates"), context_processors=[template_context]

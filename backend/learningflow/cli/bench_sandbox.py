@@ -21,9 +21,9 @@ import numpy as np
 from rich.console import Console
 from rich.table import Table
 
-from learningflow.agents.sandbox import check_reward, compile_reward
-from learningflow.agents.sandbox.program import compile_reward as _compile  # for cache_clear
-from learningflow.agents.sandbox.states import recorded_states
+from learningflow.reward import check_reward, compile_reward
+from learningflow.reward.program import compile_reward as _compile  # for cache_clear
+from learningflow.reward.states import recorded_states
 from learningflow.sim.reward_state import RewardState
 from learningflow.sim.scenarios import default_reward_code
 

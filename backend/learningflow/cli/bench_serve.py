@@ -5,7 +5,7 @@
   Every client must receive every episode exactly once (`sse_missed_events`, `sse_duplicate_events`).
 - `ingest_episodes_per_s`: the worker's episode sink (episodes + chart rollups + live event, one
   transaction per batch of 10, as StageCallback flushes) writing into PostgreSQL from one process.
-- `run_page_ms_200k`: `learningflow.reports.bench.run_page_ms_200k()` (the dashboard's own benchmark).
+- `run_page_ms_200k`: `learningflow.cli.bench_page.run_page_ms_200k()` (the dashboard's own benchmark).
 
 Loopback only (127.0.0.1), bounded (seconds, not minutes) and self-stopping: every process it starts
 (uvicorn, a private redis-server) and every PostgreSQL schema it creates is removed at the end.
@@ -30,6 +30,7 @@ from pathlib import Path
 import httpx
 
 from learningflow.cli.local_processes import PrivateRedis, answers, free_port, stop_processes
+from learningflow.sim.outcomes import OUTCOMES
 
 PG_ADMIN_URL = os.environ.get("LEARNINGFLOW_BENCH_PG", "postgresql+psycopg://postgres@127.0.0.1:5432/test")
 CLIENTS = 100
@@ -128,7 +129,7 @@ def _records(start: int, n: int) -> list:
     return [
         EpisodeRecord(
             index=i,
-            outcome=("success", "collision", "timeout")[i % 3],
+            outcome=OUTCOMES[i % 3],
             ret=5.0 + (i % 7),
             components=components,
             length=40,
@@ -163,13 +164,13 @@ def _writer_process(env: dict, run_id: int, total: int, batch: int, rate: float,
     os.environ.update(env)
     from sqlalchemy import text
 
-    from learningflow import events, workflow
+    from learningflow import events, runs
     from learningflow.store.db import get_engine
 
     with get_engine().connect() as conn:  # warm: the worker's connections are long open in production
         conn.execute(text("SELECT 1"))
     events.announce(run_id)  # likewise its Redis connection (a wake-up with nothing new is harmless)
-    written = _write_paced(workflow._episode_sink(run_id, 0, eps=0.0), total, batch, rate)
+    written = _write_paced(runs.training.episode_sink(run_id, 0, eps=0.0), total, batch, rate)
     Path(out).write_text(json.dumps(written))
 
 
@@ -280,7 +281,7 @@ def measure_sse(clients: int = CLIENTS, rate: float = RATE, seconds: float = SEC
 
 def measure_ingest(episodes: int = INGEST_EPISODES, batch: int = BATCH) -> dict:
     """Episodes per second through the worker's episode sink into PostgreSQL, one process, batches of `batch`."""
-    from learningflow import workflow
+    from learningflow import runs
 
     with (
         tempfile.TemporaryDirectory(prefix="lf-bench-ingest-") as tmp,
@@ -290,7 +291,7 @@ def measure_ingest(episodes: int = INGEST_EPISODES, batch: int = BATCH) -> dict:
             return {"ingest_episodes_per_s": None, "ingest_note": "PostgreSQL does not answer on 127.0.0.1:5432"}
         with _pointing_at(Path(tmp), pg, None):
             run_id, _token = _prepare("ingest bench")
-            sink = workflow._episode_sink(run_id, 0, eps=0.0)
+            sink = runs.training.episode_sink(run_id, 0, eps=0.0)
             batches = [_records(start, min(batch, episodes - start)) for start in range(0, episodes, batch)]
             t0 = time.perf_counter()
             for records in batches:
@@ -314,7 +315,7 @@ def measure_ingest(episodes: int = INGEST_EPISODES, batch: int = BATCH) -> dict:
 
 def run(json_output: bool = False) -> dict:
     """All three figures as a table, or (with --json) one flat JSON object as the last line."""
-    from learningflow.reports.bench import run_page_ms_200k
+    from learningflow.cli.bench_page import run_page_ms_200k
 
     started = time.perf_counter()
     results = {**measure_sse(), **measure_ingest(), "run_page_ms_200k": run_page_ms_200k()}

@@ -70,12 +70,11 @@ def wait_for_http(url: str, timeout_s: float = 60.0) -> None:
 
 def create_demo_run(payload: dict):
     """Create the demo run in this process (the API would need a login)."""
-    from learningflow_worker.dispatch import CeleryDispatcher
-
-    from learningflow import workflow
+    from learningflow import runs
+    from learningflow.queue import CeleryDispatcher
     from learningflow.schemas import RunCreate
 
-    return workflow.create_run(RunCreate.model_validate(payload), CeleryDispatcher())
+    return runs.create_run(RunCreate.model_validate(payload), CeleryDispatcher())
 
 
 def run_embedded(

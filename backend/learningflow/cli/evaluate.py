@@ -13,6 +13,7 @@ from rich.table import Table
 from learningflow.rl.checkpoint import CheckpointError
 from learningflow.rl.evaluation import EvalMatrix, evaluate_matrix
 from learningflow.sim.curriculum import DENSITIES
+from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS
 
 _SCENARIO_HELP = f"Scenario(s) to test; repeat the option. Default: all ({', '.join(SCENARIOS)})."
@@ -35,7 +36,7 @@ def matrix_table(matrix: EvalMatrix, title: str = "") -> Table:
         row = [scenario.capitalize()]
         for d in densities:
             cell = matrix.cell(scenario, d)
-            row += [f"{cell.percent(o):.0f}" for o in ("success", "collision", "timeout")]
+            row += [f"{cell.percent(o):.0f}" for o in OUTCOMES]
         table.add_row(*row)
     return table
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import typer
 
 from learningflow.cli import bench, embedded, evaluate, remote, reward, train, users
+from learningflow.rl.schedule import DEMO_REWARD_INTERVAL, DEMO_STAGE_EPISODES, DEMO_TOTAL_EPISODES
 
 app = typer.Typer(help="LearningFlow Studio: human-in-the-loop training of driving policies.", no_args_is_help=True)
 app.add_typer(bench.app, name="bench")
@@ -20,10 +21,12 @@ def run(
     host: str = typer.Option("127.0.0.1", help="Address the web server binds (loopback by default)."),
     port: int = typer.Option(8000, help="Port of the web server."),
     demo: bool = typer.Option(True, help="Create a demo run on start."),
-    demo_episodes: int = typer.Option(60, help="Episode budget of the demo run."),
-    stage_episodes: int = typer.Option(20, help="Episodes per stage of the demo run (curriculum re-planned each)."),
+    demo_episodes: int = typer.Option(DEMO_TOTAL_EPISODES, help="Episode budget of the demo run."),
+    stage_episodes: int = typer.Option(
+        DEMO_STAGE_EPISODES, help="Episodes per stage of the demo run (short, so it shows results in minutes)."
+    ),
     reward_interval: int = typer.Option(
-        40, help="Episodes between reward revisions of the demo run (the paper's N_R is 1000)."
+        DEMO_REWARD_INTERVAL, help="Episodes between reward revisions of the demo run (the paper's N_R is 1000)."
     ),
 ) -> None:
     """Start everything on this machine (SQLite, a local Celery worker, the web server)."""

@@ -16,6 +16,8 @@ from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
+from learningflow.sim.outcomes import OUTCOMES
+
 DEFAULT_URL = "http://127.0.0.1:8000"
 TIMEOUT_S = 30.0
 HOW_TO_TOKEN = (
@@ -184,7 +186,7 @@ def _scto(evaluation: dict) -> Table:
     table = Table("scenario", "density", "S %", "C %", "TO %", title=f"S/C/TO ({evaluation['episodes_per_cell']}/cell)")
     for c in evaluation["cells"]:
         n = c.get("episodes") or 0
-        pct = [f"{100 * c.get(o, 0) / n:.1f}" if n else "-" for o in ("success", "collision", "timeout")]
+        pct = [f"{100 * c.get(o, 0) / n:.1f}" if n else "-" for o in OUTCOMES]
         table.add_row(*_cells(c["scenario"], c["density"], *pct))
     return table
 
@@ -224,10 +226,10 @@ def start(
     algorithm: Annotated[str | None, typer.Option(help="RL algorithm, e.g. ppo.")] = None,
     scenario: Annotated[str | None, typer.Option(help="Scenario, e.g. merging.")] = None,
     total_episodes: Annotated[int | None, typer.Option(help="Episode budget of the run.")] = None,
-    stage_episodes: Annotated[int | None, typer.Option(help="Episodes per stage.")] = None,
+    stage_episodes: Annotated[int | None, typer.Option(help="Episodes per stage (N_C; 100 by default).")] = None,
     approval_mode: Annotated[str | None, typer.Option(help="manual, auto_curriculum or auto.")] = None,
     reward_interval: Annotated[
-        int | None, typer.Option("--reward-every", help="Episodes between reward revisions (N_R; 1000 by default).")
+        int | None, typer.Option(help="Episodes between reward revisions (N_R; 1000 by default).")
     ] = None,
     eps_start: Annotated[float | None, typer.Option(help="eps of the curriculum at stage 0.")] = None,
     eps_decay: Annotated[float | None, typer.Option(help="eps is multiplied by this every stage.")] = None,

@@ -9,8 +9,8 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from learningflow.agents.sandbox import RewardCheckReport, SandboxEnvironmentError, check_reward
-from learningflow.agents.sandbox.states import DEFAULT_N_STATES, DEFAULT_SEED, recorded_states
+from learningflow.reward import RewardCheckReport, SandboxEnvironmentError, check_reward
+from learningflow.reward.states import DEFAULT_N_STATES, DEFAULT_SEED, recorded_states
 
 app = typer.Typer(help="Reward programs: check a hand-written or generated reward before training.")
 

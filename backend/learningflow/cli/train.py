@@ -1,6 +1,6 @@
 """`learningflow train`: one whole run headless (auto-approved), with a progress bar and a summary.
 
-The run goes through the same workflow as in the dashboard and is stored in the same database,
+The run goes through the same run state machine as in the dashboard and is stored in the same database,
 so it can be opened in the UI afterwards; the follow-up work runs in this process.
 """
 
@@ -15,14 +15,16 @@ from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from learningflow.rl.presets import METHODS
-from learningflow.rl.settings import ALGORITHMS, REWARD_INTERVAL, EpsSchedule
+from learningflow.rl.schedule import REWARD_INTERVAL, SEED_STRIDE, STAGE_EPISODES, TOTAL_EPISODES
+from learningflow.rl.settings import ALGORITHMS, EpsSchedule
+from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS
 
 _EPS = EpsSchedule()  # the CLI shows the run defaults
 
 
 class LocalDispatcher:
-    """The workflow's Dispatcher in this process: follow-up tasks run one after another, in order."""
+    """The runs Dispatcher in this process: follow-up tasks run one after another, in order."""
 
     def __init__(self) -> None:
         self.tasks: deque[tuple] = deque()
@@ -34,20 +36,20 @@ class LocalDispatcher:
         self.tasks.append(("train", run_id, stage_index))
 
     def drain(self) -> None:
-        from learningflow import workflow
+        from learningflow import runs
 
         while self.tasks:
             kind, *args = self.tasks.popleft()
             if kind == "plan":
-                workflow.plan(*args, self)
+                runs.plan(*args, self)
             else:
-                workflow.run_stage(*args, self)
+                runs.run_stage(*args, self)
 
 
 def outcome_rates(outcomes: list[str]) -> dict[str, float]:
     n = max(len(outcomes), 1)
     counts = Counter(outcomes)
-    return {o: 100.0 * counts[o] / n for o in ("success", "collision", "timeout")}
+    return {o: 100.0 * counts[o] / n for o in OUTCOMES}
 
 
 def _sct(rates: dict[str, float]) -> str:
@@ -73,17 +75,17 @@ def train(
         "learningflow_no_analysis, autoreward_iter0 / autoreward_iter5 (reward revised only between whole trainings).",
     ),
     algorithm: str = typer.Option("ppo", help=f"Learner: {', '.join(ALGORITHMS)} (DQN on Discrete(75), SAC relaxed)."),
-    episodes: int = typer.Option(1000, "--episodes", "-n", min=1, help="Total training episodes of the run."),
+    episodes: int = typer.Option(TOTAL_EPISODES, "--episodes", "-n", min=1, help="Total training episodes of the run."),
     stage_episodes: int = typer.Option(
-        100, min=1, help="Episodes per stage (the paper revises the curriculum every N_C=100 episodes)."
+        STAGE_EPISODES, min=1, help="Episodes per stage (the paper re-plans the curriculum every N_C=100 episodes)."
     ),
     reward_interval: int = typer.Option(
-        REWARD_INTERVAL, "--reward-every", min=1, help="Episodes between reward revisions (the paper's N_R=1000)."
+        REWARD_INTERVAL, min=1, help="Episodes between reward revisions (the paper's N_R=1000)."
     ),
     eps_start: float = typer.Option(_EPS.start, min=0, max=1, help="eps of the curriculum at stage 0."),
     eps_decay: float = typer.Option(_EPS.decay, min=0, max=1, help="eps is multiplied by this every stage."),
     eps_floor: float = typer.Option(_EPS.floor, min=0, max=1, help="eps never goes below this."),
-    seed: int = typer.Option(0, min=0, help="Run seed (stage i trains with seed + 1000 i)."),
+    seed: int = typer.Option(0, min=0, help=f"Run seed (stage i trains with seed + {SEED_STRIDE} i)."),
     team: str = typer.Option("offline", help="Agent team: offline (rule-based, no LLM), openai, replay."),
     name: str = typer.Option("", help="Run name shown in the dashboard."),
     window: int = typer.Option(100, min=1, help="Episodes in the S/C/TO window of the progress bar."),
@@ -91,7 +93,7 @@ def train(
     """Train one run headless (every proposal auto-approved) and print a summary; the run is stored as in the UI."""
     from pydantic import ValidationError
 
-    from learningflow import workflow
+    from learningflow import runs
     from learningflow.cli.embedded import migrate
     from learningflow.schemas import RunCreate
     from learningflow.store.db import session_scope
@@ -119,7 +121,7 @@ def train(
         raise typer.Exit(2) from None
     migrate()
     dispatcher = LocalDispatcher()
-    run_id = workflow.create_run(data, dispatcher).id
+    run_id = runs.create_run(data, dispatcher).id
     failure: list[BaseException] = []
 
     def work() -> None:

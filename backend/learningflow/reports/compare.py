@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from sqlmodel import Session
 
-from learningflow import __version__, workflow
+from learningflow import __version__, runs
 from learningflow.reports import export
 from learningflow.sim.curriculum import DENSITIES
 from learningflow.store.models import Run
@@ -18,11 +18,11 @@ def chosen_ids(run_ids: list[int]) -> list[int]:
     """The runs of a comparison in the order given, each once; rejects an empty or too large selection."""
     ids = list(dict.fromkeys(run_ids))
     if not ids:
-        raise workflow.WorkflowError(
+        raise runs.WorkflowError(
             "no runs chosen: pick the runs to compare on the compare page, or pass them as ?runs=1&runs=2"
         )
     if len(ids) > MAX_RUNS:
-        raise workflow.WorkflowError(f"a comparison holds at most {MAX_RUNS} runs, {len(ids)} were chosen: drop some")
+        raise runs.WorkflowError(f"a comparison holds at most {MAX_RUNS} runs, {len(ids)} were chosen: drop some")
     return ids
 
 
@@ -32,7 +32,7 @@ def compare_data(session: Session, run_ids: list[int]) -> dict:
     missing = [i for i in ids if session.get(Run, i) is None]
     if missing:
         listed = ", ".join(str(i) for i in missing)
-        raise workflow.NotFound(f"run {listed} does not exist: remove it from the comparison (runs={missing[0]})")
+        raise runs.NotFound(f"run {listed} does not exist: remove it from the comparison (runs={missing[0]})")
     reports = [export.report_data(session, i, COMPARE_POINTS) for i in ids]
     return {"generator": f"LearningFlow Studio {__version__}", "runs": reports, "evaluation": side_by_side(reports)}
 

@@ -17,7 +17,7 @@ from markupsafe import Markup
 from sqlalchemy import case, func
 from sqlmodel import Session, select
 
-from learningflow import __version__, workflow
+from learningflow import __version__, runs
 from learningflow.reports.series import run_series
 from learningflow.reports.views import (
     agent_call_view,
@@ -29,6 +29,7 @@ from learningflow.reports.views import (
     run_view,
 )
 from learningflow.settings import get_settings
+from learningflow.sim.outcomes import OUTCOMES
 from learningflow.store.models import Decision, Episode, Stage
 
 REPORT_POINTS = 800  # bins per curve in a report
@@ -36,13 +37,13 @@ PDF_TIMEOUT_S = 60.0
 _markdown = MarkdownIt("commonmark", {"html": False})
 
 
-class ExportError(workflow.WorkflowError):
+class ExportError(runs.WorkflowError):
     status_code = 503
 
 
 def report_data(session: Session, run_id: int, points: int = REPORT_POINTS) -> dict:
     """Everything a report shows, as plain JSON types; the curves in at most `points` bins."""
-    run = workflow.get_run(session, run_id)
+    run = runs.get_run(session, run_id)
     decided = {d.proposal_id: d for d in session.exec(select(Decision).where(Decision.run_id == run_id)).all()}
     props = []
     for p in proposals(session, run_id):
@@ -97,7 +98,7 @@ def report_data(session: Session, run_id: int, points: int = REPORT_POINTS) -> d
 def _stage_outcomes(session: Session, run_id: int) -> dict[int, dict]:
     """Episodes, S/C/TO % and mean return of every stage."""
     ep = Episode.__table__.c
-    sums = [func.sum(case((ep.outcome == o, 1), else_=0)) for o in ("success", "collision", "timeout")]
+    sums = [func.sum(case((ep.outcome == o, 1), else_=0)) for o in OUTCOMES]
     rows = session.connection().execute(
         select(ep.stage_index, func.count(), *sums, func.avg(ep.ret))
         .where(ep.run_id == run_id)
@@ -106,7 +107,7 @@ def _stage_outcomes(session: Session, run_id: int) -> dict[int, dict]:
     return {
         r[0]: {
             "episodes": r[1],
-            **{o: round(100 * r[2 + i] / r[1], 1) for i, o in enumerate(("success", "collision", "timeout"))},
+            **{o: round(100 * r[2 + i] / r[1], 1) for i, o in enumerate(OUTCOMES)},
             "ret": round(r[5], 3),
         }
         for r in rows

@@ -87,24 +87,24 @@ def store_replay(run_id: int, stage_index: int | None = None, cell: str | None =
     and keep it; the same (stage, cell, seed) is recorded once."""
     from sqlmodel import select
 
-    from learningflow import workflow
+    from learningflow import runs
     from learningflow.sim.curriculum import all_cell_keys
     from learningflow.store.db import session_scope
     from learningflow.store.models import Checkpoint, Proposal, Replay, Stage
 
     with session_scope() as session:
-        run = workflow.get_run(session, run_id)
+        run = runs.get_run(session, run_id)
         query = select(Checkpoint).where(Checkpoint.run_id == run_id)
         if stage_index is not None:
             query = query.where(Checkpoint.stage_index == stage_index)
         checkpoint = session.exec(query.order_by(Checkpoint.stage_index.desc())).first()
         if checkpoint is None:
             which = f"stage {stage_index}" if stage_index is not None else "any stage"
-            raise workflow.Conflict(f"run {run_id} has no checkpoint for {which} yet; replay a trained stage")
+            raise runs.Conflict(f"run {run_id} has no checkpoint for {which} yet; replay a trained stage")
         stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == checkpoint.stage_index)).first()
         cell = cell or (stage and session.get(Proposal, stage.proposal_id).curriculum_cell) or run.active_cell
         if cell not in all_cell_keys():
-            raise workflow.WorkflowError(f"unknown cell {cell!r}; valid cells: {', '.join(all_cell_keys())}")
+            raise runs.WorkflowError(f"unknown cell {cell!r}; valid cells: {', '.join(all_cell_keys())}")
         existing = session.exec(
             select(Replay).where(
                 Replay.run_id == run_id,

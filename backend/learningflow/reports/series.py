@@ -14,14 +14,13 @@ import math
 from sqlalchemy import Integer, case, func, select
 from sqlmodel import Session
 
-from learningflow.reports import rollup
-from learningflow.rl.presets import stage_eps
-from learningflow.rl.settings import EpsSchedule
+from learningflow.rl.schedule import RunSchedule
+from learningflow.sim.outcomes import OUTCOMES
+from learningflow.store import rollup
 from learningflow.store.models import Episode, EpisodeRollup, Run
 
 MAX_POINTS = 1500
 DIRECT_MAX = 20_000  # up to this many episodes, aggregate the episodes themselves
-OUTCOMES = ("success", "collision", "timeout")
 
 _ep = Episode.__table__.c
 _ro = EpisodeRollup.__table__.c
@@ -34,10 +33,7 @@ def bin_width(n_episodes: int, max_points: int = MAX_POINTS) -> int:
 def run_series(session: Session, run_id: int, max_points: int = MAX_POINTS) -> dict:
     """Binned curves: counts per outcome, mean return, mean of every component, eps, curriculum timeline."""
     run = session.get(Run, run_id)
-    schedule = EpsSchedule.model_validate(run.eps_schedule)  # once, not per bin
-
-    def eps_of(stage: int) -> float:
-        return stage_eps(run.method, stage, schedule)
+    eps_of = RunSchedule.of(run).eps_at  # the schedule is validated once, not per bin
 
     conn = session.connection()
     n, last = conn.execute(select(func.count(), func.max(_ep.index)).where(_ep.run_id == run_id)).one()

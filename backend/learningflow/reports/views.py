@@ -4,10 +4,11 @@ from __future__ import annotations
 
 from sqlmodel import Session, select
 
-from learningflow.rl.presets import get_preset
-from learningflow.rl.settings import EpsSchedule
+from learningflow.reward.diff import unified_diff
+from learningflow.rl.schedule import RunSchedule
+from learningflow.runs.state import TERMINAL_STATES, progress
+from learningflow.sim.outcomes import OUTCOMES
 from learningflow.store.models import AgentCall, Decision, Evaluation, Proposal, ProposalStatus, Run, RunEvent, RunState
-from learningflow.workflow import TERMINAL_STATES, progress, total_stages, unified_diff
 
 
 def run_view(run: Run) -> dict:
@@ -24,8 +25,8 @@ def run_view(run: Run) -> dict:
         "error": run.error,
         "stage_episodes": run.stage_episodes,
         "reward_interval": run.reward_interval,
-        "eps_schedule": EpsSchedule.model_validate(run.eps_schedule).model_dump(),
-        "curriculum": get_preset(run.method).curriculum,  # False: eps is 1, every episode a target-mix cell
+        "eps_schedule": (schedule := RunSchedule.of(run)).eps.model_dump(),
+        "curriculum": schedule.preset.curriculum,  # False: eps is 1, every episode a target-mix cell
         "active_cell": run.active_cell,
         "timesteps_done": run.timesteps_done,
         "seed": run.seed,
@@ -63,10 +64,10 @@ def proposal_view(proposal: Proposal, run: Run) -> dict:
 
 def _reward_round(proposal: Proposal, run: Run) -> dict:
     """Whether the proposal's round wrote a reward program, and if not, the stage of the next revision."""
-    preset, args = get_preset(run.method), (total_stages(run), run.stage_episodes, run.reward_interval)
+    schedule = RunSchedule.of(run)
     return {
-        "reward_revised": preset.revises_reward_at(proposal.stage_index, *args),
-        "next_reward_stage": preset.next_reward_revision(proposal.stage_index, *args),
+        "reward_revised": schedule.reward_due(proposal.stage_index),
+        "next_reward_stage": schedule.next_revision(proposal.stage_index),
     }
 
 
@@ -167,7 +168,7 @@ def evaluation_view(session: Session, run_id: int) -> dict | None:
             {
                 "scenario": scenario,
                 "cells": [
-                    {o: round(100 * cells[d][o] / cells[d]["episodes"], 1) for o in ("success", "collision", "timeout")}
+                    {o: round(100 * cells[d][o] / cells[d]["episodes"], 1) for o in OUTCOMES}
                     if d in cells and cells[d]["episodes"]
                     else None
                     for d in densities

@@ -49,7 +49,7 @@ class EnvFactory:
 
         reward_fn = None
         if self.reward_code is not None:
-            from learningflow.agents.sandbox import compile_reward
+            from learningflow.reward import compile_reward
 
             reward_fn = compile_reward(self.reward_code)
         env = make_env(self.scenario, reward_fn=reward_fn, config=dict(self.env_config) or None)

@@ -16,10 +16,10 @@ from pathlib import Path
 from learningflow.rl.actions import ACTION_WRAPPERS
 from learningflow.rl.checkpoint import read_checkpoint
 from learningflow.sim.curriculum import DENSITIES, CurriculumCell
+from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
 
 EVAL_SEED_BASE = 3_000_000_000
-OUTCOMES = ("success", "collision", "timeout")
 
 
 @dataclass

@@ -6,7 +6,7 @@ from __future__ import annotations
 import gymnasium as gym
 from stable_baselines3.common.vec_env import VecEnvWrapper
 
-from learningflow.agents.sandbox.errors import RewardRuntimeError
+from learningflow.reward.errors import RewardRuntimeError
 
 KEY = "reward_error"
 

@@ -29,9 +29,6 @@ class AlgoSettings(BaseModel):
     learning_starts: int = Field(100, ge=0)  # DQN/SAC random steps before learning
 
 
-REWARD_INTERVAL = 1000  # the paper's N_R: episodes between reward revisions (a stage, N_C = 100, re-plans the cell)
-
-
 class EpsSchedule(BaseModel):
     """eps of the epsilon-greedy curriculum: start * decay**stage, never below floor."""
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 
@@ -73,3 +74,6 @@ def accessible_variables_listing() -> str:
         unit = f" [{v['unit']}]" if v["unit"] else ""
         lines.append(f"- state.{v['name']} ({v['type']}){unit}: {v['doc']}")
     return "\n".join(lines)
+
+
+RewardFn = Callable[[RewardState], tuple[float, dict[str, float]]]  # returns (total, named components)

@@ -7,7 +7,6 @@ the agents' prompts, and builds them with a reward program and a curriculum cell
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from dataclasses import dataclass
 
 import gymnasium as gym
@@ -16,9 +15,7 @@ import numpy as np
 from learningflow.sim.curriculum import VEHICLE_COUNTS, CurriculumCell, describe_curriculum_set
 from learningflow.sim.envs import ENV_CLASSES, ENV_IDS
 from learningflow.sim.envs.base import default_reward_source
-from learningflow.sim.reward_state import RewardState
-
-RewardFn = Callable[[RewardState], tuple[float, dict[str, float]]]
+from learningflow.sim.reward_state import RewardFn, RewardState
 
 _COMMON = (
     " Each decision (once per second) picks one of the 5 nearest waypoints ahead on the "

@@ -8,7 +8,7 @@ from enum import StrEnum
 from sqlalchemy import JSON, Column, Text, UniqueConstraint
 from sqlmodel import Field, SQLModel
 
-from learningflow.rl.settings import REWARD_INTERVAL
+from learningflow.rl.schedule import REWARD_INTERVAL
 
 
 def utcnow() -> datetime:
@@ -40,12 +40,33 @@ class RunControl(StrEnum):
     stop = "stop"
 
 
+class ControlAction(StrEnum):
+    """What a person asks of a living run."""
+
+    pause = "pause"
+    resume = "resume"
+    stop = "stop"
+
+
 class ProposalStatus(StrEnum):
     pending = "pending"
     approved = "approved"
     rejected = "rejected"
     stale = "stale"
     failed = "failed"
+
+
+class StageState(StrEnum):
+    queued = "queued"  # approved, waiting for a worker
+    running = "running"  # held by a worker (its heartbeat renews the lease)
+    done = "done"  # trained, checkpoint stored
+    failed = "failed"
+
+
+class DecisionAction(StrEnum):
+    approve = "approve"
+    edit_approve = "edit_approve"  # approved with the reviewer's edited reward code
+    reject = "reject"
 
 
 class Run(SQLModel, table=True):
@@ -81,7 +102,7 @@ class Stage(SQLModel, table=True):
     run_id: int = Field(foreign_key="run.id", index=True)
     index: int
     proposal_id: int = Field(foreign_key="proposal.id")
-    state: str = Field(default="queued", max_length=20)  # queued / running / done / failed
+    state: str = Field(default=StageState.queued, max_length=20)
     episodes: int = 0
     started_at: datetime | None = None
     finished_at: datetime | None = None
@@ -112,7 +133,7 @@ class Decision(SQLModel, table=True):
     id: int | None = Field(default=None, primary_key=True)
     run_id: int = Field(foreign_key="run.id", index=True)
     proposal_id: int = Field(foreign_key="proposal.id", index=True)
-    action: str = Field(max_length=20)  # approve / edit_approve / reject
+    action: str = Field(max_length=20)  # a DecisionAction
     actor: str = Field(max_length=100)
     comment: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     code_hash: str = Field(default="", max_length=64)
@@ -145,7 +166,7 @@ class EpisodeRollup(SQLModel, table=True):
     __table_args__ = (UniqueConstraint("run_id", "block"),)
     id: int | None = Field(default=None, primary_key=True)
     run_id: int = Field(foreign_key="run.id", index=True)
-    block: int  # episode index // learningflow.reports.rollup.WIDTH
+    block: int  # episode index // learningflow.store.rollup.WIDTH
     count: int = 0
     success: int = 0
     collision: int = 0

@@ -40,7 +40,7 @@
   function drawProgress() {
     const liveDone = Math.max(run.episodes_done, series.episodes);
     const inStage = run.state === "training" ? Math.max(0, liveDone - run.episodes_done) : 0;
-    const stageLen = Math.min(run.stage_episodes, run.total_episodes - run.episodes_done) || run.stage_episodes;
+    const stageLen = run.current_stage_episodes;  // from the run's schedule (rl/schedule.py)
     $("stage-label").textContent = String(Math.min(run.stages_done + 1, run.total_stages));
     $("stage-progress").max = stageLen;
     $("stage-progress").value = inStage;

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 from fastapi import APIRouter, Form, Request
 from fastapi.responses import HTMLResponse, RedirectResponse, Response
-from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import select
 
 from learningflow.api.auth import SESSION_COOKIE, clear_login_cookies, set_login_cookies
@@ -14,8 +13,9 @@ from learningflow.auth import service
 from learningflow.auth.passwords import MAX_LENGTH
 from learningflow.auth.ratelimit import LoginLimiter
 from learningflow.auth.settings import get_auth_settings
+from learningflow.runs import NotFound
+from learningflow.schemas import Me, TokenCreate, TokenCreated, TokenRevoked, TokenView
 from learningflow.store.models import ApiToken, User
-from learningflow.workflow import NotFound
 
 router = APIRouter(tags=["auth"])
 
@@ -77,21 +77,16 @@ def logout(request: Request, session: SessionDep) -> Response:
     return response
 
 
-@router.get("/api/auth/me")
+@router.get("/api/auth/me", response_model=Me)
 def me(principal: PrincipalDep) -> dict:
     return {"username": principal.username, "role": principal.role, "via": principal.via}
-
-
-class TokenCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    name: str = Field(min_length=1, max_length=100, description="what the token is for, e.g. 'ci'")
 
 
 def _token_view(row: ApiToken) -> dict:
     return {"id": row.id, "name": row.name, "created_at": row.created_at, "last_used_at": row.last_used_at}
 
 
-@router.get("/api/auth/tokens")
+@router.get("/api/auth/tokens", response_model=list[TokenView])
 def list_tokens(principal: PrincipalDep, session: SessionDep) -> list[dict]:
     rows = session.exec(
         select(ApiToken).where(ApiToken.user_id == principal.user_id, ApiToken.revoked == False)  # noqa: E712
@@ -99,7 +94,7 @@ def list_tokens(principal: PrincipalDep, session: SessionDep) -> list[dict]:
     return [_token_view(r) for r in rows]
 
 
-@router.post("/api/auth/tokens", status_code=201)
+@router.post("/api/auth/tokens", status_code=201, response_model=TokenCreated)
 def create_token(body: TokenCreate, principal: PrincipalDep, session: SessionDep) -> dict:
     """A new API token for the caller; the value is shown in this response only."""
     user = session.get(User, principal.user_id)
@@ -108,7 +103,7 @@ def create_token(body: TokenCreate, principal: PrincipalDep, session: SessionDep
     return {**_token_view(row), "token": plain}
 
 
-@router.delete("/api/auth/tokens/{token_id}")
+@router.delete("/api/auth/tokens/{token_id}", response_model=TokenRevoked)
 def revoke_token(token_id: int, principal: PrincipalDep, session: SessionDep) -> dict:
     row = session.get(ApiToken, token_id)
     if row is None or row.user_id != principal.user_id or row.revoked:

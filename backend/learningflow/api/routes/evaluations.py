@@ -3,27 +3,19 @@
 from __future__ import annotations
 
 from fastapi import APIRouter, HTTPException
-from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import select
 
-from learningflow import evaluations, workflow
+from learningflow import evaluations, runs
 from learningflow.api.deps import SessionDep
+from learningflow.queue import fan_out_evaluation
+from learningflow.schemas import EvaluationRequest, EvaluationStarted, EvaluationView
 from learningflow.store.models import Evaluation
 
 router = APIRouter(prefix="/api/runs", tags=["evaluations"])
 
 
-class EvaluationRequest(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
-    episodes_per_cell: int = Field(default=100, ge=1, le=1000)
-    scenarios: list[str] | None = Field(default=None, max_length=10)
-
-
-@router.post("/{run_id}/evaluations", status_code=202)
+@router.post("/{run_id}/evaluations", status_code=202, response_model=EvaluationStarted)
 def start_evaluation(run_id: int, body: EvaluationRequest) -> dict:
-    from learningflow_worker.dispatch import fan_out_evaluation
-
     plan = evaluations.start(run_id, body.episodes_per_cell, body.scenarios)
     try:
         fan_out_evaluation(plan)
@@ -33,8 +25,8 @@ def start_evaluation(run_id: int, body: EvaluationRequest) -> dict:
     return {"run_id": run_id, "state": "evaluating", "cells": len(plan.jobs), "checkpoint": plan.checkpoint}
 
 
-@router.get("/{run_id}/evaluations")
+@router.get("/{run_id}/evaluations", response_model=list[EvaluationView])
 def list_evaluations(run_id: int, session: SessionDep) -> list[dict]:
-    workflow.get_run(session, run_id)
+    runs.get_run(session, run_id)
     rows = session.exec(select(Evaluation).where(Evaluation.run_id == run_id).order_by(Evaluation.id)).all()
     return [r.model_dump() for r in rows]

@@ -11,7 +11,7 @@ from fastapi import APIRouter, Header, Request
 from sse_starlette.sse import EventSourceResponse
 from starlette.concurrency import run_in_threadpool
 
-from learningflow import workflow
+from learningflow import runs
 from learningflow.api import feed
 from learningflow.api.deps import SessionDep
 from learningflow.store.models import RunState
@@ -29,7 +29,7 @@ async def run_events(
     after: int = 0,
     last_event_id: Annotated[str | None, Header()] = None,
 ) -> EventSourceResponse:
-    workflow.get_run(session, run_id)
+    runs.get_run(session, run_id)
     session.close()  # give the connection back: a stream lives for hours, the pool has a handful
     start = int(last_event_id) if last_event_id and last_event_id.isdigit() else after
 

@@ -11,7 +11,6 @@ from pydantic import ValidationError
 from sqlalchemy import func
 from sqlmodel import Session, select
 
-from learningflow import workflow
 from learningflow.api.deps import DispatcherDep, SessionDep
 from learningflow.api.routes.reports import replay_view
 from learningflow.api.templating import templates
@@ -29,6 +28,7 @@ from learningflow.reports.views import (
 )
 from learningflow.rl.presets import PRESETS
 from learningflow.rl.settings import ALGORITHMS
+from learningflow.runs import WorkflowError, create_run, get_row, get_run
 from learningflow.schemas import RunCreate
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
@@ -117,7 +117,7 @@ async def create_run_form(request: Request, session: SessionDep, dispatcher: Dis
             field = ".".join(map(str, err["loc"])) or "form"
             errors.setdefault(field, err["msg"].removeprefix("Value error, "))
         return _index(request, session, form=form, errors=errors, status=422)
-    run = workflow.create_run(payload, dispatcher)
+    run = create_run(payload, dispatcher)
     return RedirectResponse(f"/runs/{run.id}", status_code=303)
 
 
@@ -127,7 +127,7 @@ def last_event_id(session: Session, run_id: int) -> int:
 
 @router.get("/runs/{run_id}", response_class=HTMLResponse)
 def run_page(run_id: int, request: Request, session: SessionDep):
-    run = workflow.get_run(session, run_id)
+    run = get_run(session, run_id)
     after = last_event_id(session, run_id)  # read first: the series may only be newer, never older
     proposal = latest_proposal(session, run_id)
     return templates.TemplateResponse(
@@ -154,7 +154,7 @@ def run_page(run_id: int, request: Request, session: SessionDep):
 @router.get("/runs/{run_id}/proposal-panel", response_class=HTMLResponse)
 def proposal_panel(run_id: int, request: Request, session: SessionDep):
     """The review panel of the latest proposal alone, for the live page to swap in."""
-    run = workflow.get_run(session, run_id)
+    run = get_run(session, run_id)
     proposal = latest_proposal(session, run_id)
     return templates.TemplateResponse(
         request,
@@ -165,8 +165,8 @@ def proposal_panel(run_id: int, request: Request, session: SessionDep):
 
 @router.get("/proposals/{proposal_id}", response_class=HTMLResponse)
 def proposal_page(proposal_id: int, request: Request, session: SessionDep):
-    proposal = workflow.get_row(session, Proposal, proposal_id, "proposal")
-    run = workflow.get_run(session, proposal.run_id)
+    proposal = get_row(session, Proposal, proposal_id, "proposal")
+    run = get_run(session, proposal.run_id)
     return templates.TemplateResponse(
         request, "proposal.html", {"run": run_view(run), "proposal": proposal_view(proposal, run)}
     )
@@ -176,8 +176,8 @@ def proposal_page(proposal_id: int, request: Request, session: SessionDep):
 def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int], Query()] = []):  # noqa: B006
     error, status = "", 200
     try:  # a bad selection (too many runs, one that is gone) is said on the page, with the form to fix it
-        chosen = [workflow.get_run(session, run_id) for run_id in (compare.chosen_ids(runs) if runs else [])]
-    except workflow.WorkflowError as exc:
+        chosen = [get_run(session, run_id) for run_id in (compare.chosen_ids(runs) if runs else [])]
+    except WorkflowError as exc:
         chosen, error, status = [], str(exc), exc.status_code
     all_runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
     series = {r.id: run_series(session, r.id, max_points=compare.COMPARE_POINTS) for r in chosen}

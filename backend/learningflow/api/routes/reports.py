@@ -7,21 +7,21 @@ from typing import Annotated
 
 from fastapi import APIRouter, Query
 from fastapi.responses import HTMLResponse, JSONResponse, PlainTextResponse, Response
-from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import select
 
-from learningflow import workflow
 from learningflow.api.deps import SessionDep
 from learningflow.reports import compare, export
 from learningflow.reports.series import MAX_POINTS, run_series
+from learningflow.runs import get_row, get_run
+from learningflow.schemas import ReplayCreate, ReplayDetail, ReplayView, SeriesView
 from learningflow.store.models import Replay
 
 router = APIRouter(tags=["reports"])
 
 
-@router.get("/api/runs/{run_id}/series")
+@router.get("/api/runs/{run_id}/series", response_model=SeriesView)
 def series(run_id: int, session: SessionDep, max_points: int = Query(MAX_POINTS, ge=10, le=20_000)) -> dict:
-    workflow.get_run(session, run_id)
+    get_run(session, run_id)
     return run_series(session, run_id, max_points)
 
 
@@ -87,16 +87,6 @@ def compare_report_pdf(session: SessionDep, runs: RunsQuery = []) -> Response:  
     return Response(pdf, media_type="application/pdf", headers=_compare_name(runs, "pdf"))
 
 
-class ReplayCreate(BaseModel):
-    """Which stage's checkpoint to replay (default: the latest), in which cell (default: the stage's), seed."""
-
-    model_config = ConfigDict(extra="forbid")
-
-    stage_index: int | None = Field(default=None, ge=0)
-    cell: str | None = None
-    seed: int = Field(default=0, ge=0, le=2**31 - 1)
-
-
 def replay_view(r: Replay, with_data: bool = False) -> dict:
     view = {
         "id": r.id,
@@ -111,14 +101,14 @@ def replay_view(r: Replay, with_data: bool = False) -> dict:
     return {**view, "data": r.data} if with_data else view
 
 
-@router.get("/api/runs/{run_id}/replays")
+@router.get("/api/runs/{run_id}/replays", response_model=list[ReplayView])
 def list_replays(run_id: int, session: SessionDep) -> list[dict]:
-    workflow.get_run(session, run_id)
+    get_run(session, run_id)
     rows = session.exec(select(Replay).where(Replay.run_id == run_id).order_by(Replay.id)).all()
     return [replay_view(r) for r in rows]
 
 
-@router.post("/api/runs/{run_id}/replays", status_code=201)
+@router.post("/api/runs/{run_id}/replays", status_code=201, response_model=ReplayView)
 def create_replay(run_id: int, body: ReplayCreate) -> dict:
     """Play one episode of a stage's checkpoint (deterministic policy) and store it for the replay viewer."""
     from learningflow.reports.replay import store_replay
@@ -126,7 +116,7 @@ def create_replay(run_id: int, body: ReplayCreate) -> dict:
     return replay_view(store_replay(run_id, body.stage_index, body.cell, body.seed))
 
 
-@router.get("/api/replays/{replay_id}")
+@router.get("/api/replays/{replay_id}", response_model=ReplayDetail)
 def read_replay(replay_id: int, session: SessionDep) -> dict:
-    replay = workflow.get_row(session, Replay, replay_id, "replay")
+    replay = get_row(session, Replay, replay_id, "replay")
     return replay_view(replay, with_data=True)

@@ -5,28 +5,28 @@ from __future__ import annotations
 from fastapi import APIRouter
 from sqlmodel import select
 
-from learningflow import workflow
+from learningflow import runs
 from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
 from learningflow.reports.views import decision_view, decisions, latest_proposal, proposal_view, run_view
-from learningflow.schemas import RunCreate
+from learningflow.schemas import EpisodeView, ProposalView, RunCreate, RunDetail, RunView
 from learningflow.store.models import Episode, Proposal, Run
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
 
 
-@router.get("")
+@router.get("", response_model=list[RunView])
 def list_runs(session: SessionDep) -> list[dict]:
     return [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
 
 
-@router.post("", status_code=201)
+@router.post("", status_code=201, response_model=RunView)
 def create_run(data: RunCreate, dispatcher: DispatcherDep) -> dict:
-    return run_view(workflow.create_run(data, dispatcher))
+    return run_view(runs.create_run(data, dispatcher))
 
 
-@router.get("/{run_id}")
+@router.get("/{run_id}", response_model=RunDetail)
 def read_run(run_id: int, session: SessionDep) -> dict:
-    run = workflow.get_run(session, run_id)
+    run = runs.get_run(session, run_id)
     proposal = latest_proposal(session, run_id)
     return {
         **run_view(run),
@@ -35,22 +35,22 @@ def read_run(run_id: int, session: SessionDep) -> dict:
     }
 
 
-@router.post("/{run_id}/resume")
+@router.post("/{run_id}/resume", response_model=RunView)
 def resume_run(run_id: int, actor: ActorDep, dispatcher: DispatcherDep) -> dict:
     """Resume a paused run (e.g. after the LLM provider was unreachable); same as control action "resume"."""
-    return run_view(workflow.control_run(run_id, "resume", actor, dispatcher))
+    return run_view(runs.control_run(run_id, "resume", actor, dispatcher))
 
 
-@router.get("/{run_id}/proposals")
+@router.get("/{run_id}/proposals", response_model=list[ProposalView])
 def list_proposals(run_id: int, session: SessionDep) -> list[dict]:
-    run = workflow.get_run(session, run_id)
+    run = runs.get_run(session, run_id)
     rows = session.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.id)).all()
     return [proposal_view(p, run) for p in rows]
 
 
-@router.get("/{run_id}/episodes")
+@router.get("/{run_id}/episodes", response_model=list[EpisodeView])
 def list_episodes(run_id: int, session: SessionDep, after: int = -1, limit: int = 1000) -> list[dict]:
-    workflow.get_run(session, run_id)
+    runs.get_run(session, run_id)
     rows = session.exec(
         select(Episode)
         .where(Episode.run_id == run_id, Episode.index > after)

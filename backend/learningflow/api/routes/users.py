@@ -3,43 +3,28 @@
 from __future__ import annotations
 
 from fastapi import APIRouter
-from pydantic import BaseModel, ConfigDict, Field
 from sqlmodel import select
 
-from learningflow import workflow
+from learningflow import runs
 from learningflow.api.deps import PrincipalDep, SessionDep
 from learningflow.auth import service
-from learningflow.auth.passwords import MAX_LENGTH
+from learningflow.runs import Conflict, WorkflowError
+from learningflow.schemas import UserCreate, UserUpdate, UserView
 from learningflow.store.models import Role, User
-from learningflow.workflow import Conflict, WorkflowError
 
 router = APIRouter(prefix="/api/users", tags=["users"])
-
-
-class UserCreate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    username: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.@-]+$")
-    password: str = Field(min_length=8, max_length=MAX_LENGTH)
-    role: Role = Role.viewer
-
-
-class UserUpdate(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-    role: Role | None = None
-    disabled: bool | None = None
-    password: str | None = Field(default=None, min_length=8, max_length=MAX_LENGTH)
 
 
 def user_view(user: User) -> dict:
     return {"id": user.id, "username": user.username, "role": user.role, "disabled": user.disabled}
 
 
-@router.get("")
+@router.get("", response_model=list[UserView])
 def list_users(session: SessionDep) -> list[dict]:
     return [user_view(u) for u in session.exec(select(User).order_by(User.id)).all()]
 
 
-@router.post("", status_code=201)
+@router.post("", status_code=201, response_model=UserView)
 def create_user(body: UserCreate, session: SessionDep) -> dict:
     try:
         user = service.create_user(session, body.username, body.password, body.role)
@@ -49,9 +34,9 @@ def create_user(body: UserCreate, session: SessionDep) -> dict:
     return user_view(user)
 
 
-@router.patch("/{user_id}")
+@router.patch("/{user_id}", response_model=UserView)
 def update_user(user_id: int, body: UserUpdate, principal: PrincipalDep, session: SessionDep) -> dict:
-    user = workflow.get_row(session, User, user_id, "user")
+    user = runs.get_row(session, User, user_id, "user")
     if user.id == principal.user_id and (body.disabled or (body.role and body.role != Role.admin)):
         raise WorkflowError("you cannot demote or disable your own account; ask another admin")
     if body.role is not None:

@@ -9,7 +9,6 @@ one outcome at the end of an episode (collision, also off road > success > timeo
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -24,11 +23,9 @@ from learningflow.sim.envs.fastidm import FastIDMVehicle
 from learningflow.sim.envs.observation import PaperObservation
 from learningflow.sim.envs.path import LanePath
 from learningflow.sim.mpc.controller import MPCController
-from learningflow.sim.reward_state import RewardState
+from learningflow.sim.reward_state import RewardFn, RewardState
 
-RewardFn = Callable[[RewardState], tuple[float, dict[str, float]]]
 DEFAULT_REWARDS_DIR = Path(__file__).resolve().parent.parent / "default_rewards"
-OUTCOMES = ("success", "collision", "timeout")
 
 
 def default_reward_source(scenario: str) -> str:

@@ -1,0 +1,38 @@
+"""The run state machine: create, plan, review (approve / edit / reject), train a stage, controls, finish.
+
+Every transition is one database transaction; follow-up work is handed to a Dispatcher (Celery in
+production) after the commit, so no task ever waits for a person. One module per job: `errors`
+(refusals and row lookups), `state` (state changes and the stage-boundary rule), `memory` (the agents'
+memory from the stored rows), `planning`, `review`, `controls`, `training`.
+"""
+
+from learningflow.runs.controls import control_run
+from learningflow.runs.dispatch import Dispatcher
+from learningflow.runs.errors import Conflict, NotFound, RejectedEdit, WorkflowError, get_row, get_run
+from learningflow.runs.memory import build_memory
+from learningflow.runs.planning import create_run, plan
+from learningflow.runs.review import approve, reject, set_approval_mode
+from learningflow.runs.state import TERMINAL_STATES, progress, set_state, stage_done
+from learningflow.runs.training import run_stage
+
+__all__ = [
+    "TERMINAL_STATES",
+    "Conflict",
+    "Dispatcher",
+    "NotFound",
+    "RejectedEdit",
+    "WorkflowError",
+    "approve",
+    "build_memory",
+    "control_run",
+    "create_run",
+    "get_row",
+    "get_run",
+    "plan",
+    "progress",
+    "reject",
+    "run_stage",
+    "set_approval_mode",
+    "set_state",
+    "stage_done",
+]

@@ -1,0 +1,63 @@
+"""The agents' memory of a run, assembled from what is stored: stages, episodes, proposals, decisions."""
+
+from __future__ import annotations
+
+from sqlmodel import Session, select
+
+from learningflow.agents.memory import Analysis, Memory, ReviewerNote, RewardVersion, summarize_stage
+from learningflow.reward import code_hash, unified_diff
+from learningflow.store.models import Decision, DecisionAction, Episode, Proposal, Run, Stage, StageState
+
+
+def approval_of(session: Session, proposal_id: int) -> Decision | None:
+    """The decision that approved a proposal (as proposed or edited), if any."""
+    return session.exec(
+        select(Decision).where(Decision.proposal_id == proposal_id, Decision.action != DecisionAction.reject)
+    ).first()
+
+
+def build_memory(session: Session, run: Run) -> Memory:
+    """Assemble the run memory from the stored stages, episodes, proposals and decisions."""
+    memory = Memory(scenario=run.scenario)
+    stages = session.exec(
+        select(Stage).where(Stage.run_id == run.id, Stage.state == StageState.done).order_by(Stage.index)
+    ).all()
+    for stage in stages:
+        proposal = session.get(Proposal, stage.proposal_id)
+        rows = session.exec(select(Episode).where(Episode.run_id == run.id, Episode.stage_index == stage.index)).all()
+        eps = [{"outcome": e.outcome, "ret": e.ret, "components": e.components, "cell": e.cell} for e in rows]
+        decision = approval_of(session, stage.proposal_id)
+        final = decision.final_code if decision else proposal.reward_code
+        edited = decision is not None and decision.action == DecisionAction.edit_approve
+        digest = code_hash(final)
+        memory.stages.append(summarize_stage(stage.index, proposal.curriculum_cell, eps, digest))
+        if not memory.reward_versions or memory.reward_versions[-1].code_hash != digest:  # a new program only
+            memory.reward_versions.append(
+                RewardVersion(
+                    stage_index=stage.index,
+                    code=final,
+                    code_hash=digest,
+                    author=f"reviewer {decision.actor}" if edited else proposal.team_label,
+                )
+            )
+    for proposal, decision in session.exec(
+        select(Proposal, Decision)
+        .where(Decision.proposal_id == Proposal.id, Proposal.run_id == run.id)
+        .order_by(Decision.id)
+    ).all():
+        if decision.actor != "auto":
+            edited = decision.action == DecisionAction.edit_approve
+            memory.feedback.append(
+                ReviewerNote(
+                    reviewer=decision.actor,
+                    action=decision.action,
+                    comment=decision.comment,
+                    stage_index=proposal.stage_index,
+                    edited=edited,
+                    edit_diff=unified_diff(proposal.reward_code, decision.final_code) if edited else "",
+                )
+            )
+        if proposal.curriculum_analysis or proposal.reward_analysis:
+            analysis = Analysis(proposal.stage_index, proposal.curriculum_analysis, proposal.reward_analysis)
+            memory.analyses.append(analysis)
+    return memory
