@@ -7,7 +7,7 @@ import uuid
 import pytest
 from learningflow.cli.local_processes import answers
 
-from tests.support.stack import running_stack
+from tests.support.stack import running_stack, stop_living_runs
 
 
 @pytest.fixture
@@ -29,15 +29,30 @@ def data_dir(tmp_path, monkeypatch):
     engine_for.cache_clear()
 
 
-@pytest.fixture(scope="module")
-def sqlite_stack(tmp_path_factory):
-    """Embedded mode for real: SQLite + kombu filesystem broker, a Celery worker and uvicorn."""
+@pytest.fixture(scope="session")
+def _embedded_stack(tmp_path_factory):
     with running_stack(tmp_path_factory.mktemp("embedded")) as stack:
         yield stack
 
 
 @pytest.fixture(scope="module")
-def postgres_redis_stack(tmp_path_factory):
+def sqlite_stack(_embedded_stack):
+    """Embedded mode for real: SQLite + kombu filesystem broker, a Celery worker and uvicorn. One stack per
+    test process (starting one costs ~10 s); each module's runs are stopped when it ends, so the next
+    module's work does not queue behind them."""
+    yield _embedded_stack
+    stop_living_runs(_embedded_stack)
+
+
+@pytest.fixture(scope="module")
+def postgres_redis_stack(_deployed_stack):
+    """Deployed mode: PostgreSQL and Redis (shared per test process like `sqlite_stack`)."""
+    yield _deployed_stack
+    stop_living_runs(_deployed_stack)
+
+
+@pytest.fixture(scope="session")
+def _deployed_stack(tmp_path_factory):
     """Deployed mode: PostgreSQL (own schema) and a Redis of its own (own port: other test runs on this
     machine cannot consume or flush its queue); skipped if PostgreSQL or redis-server is absent."""
     if not answers("127.0.0.1", 5432):

@@ -18,7 +18,7 @@ ARGS = [
 ]
 
 
-@pytest.fixture(scope="module")
+@pytest.fixture(scope="session")
 def browser():
     if not CHROMIUM.exists():
         pytest.fail("/usr/bin/chromium is missing: run `make test` (it installs Debian's chromium)")

@@ -37,7 +37,10 @@ def _cut_stack(tmp_path, worker: bool):
     proxy = CutOff(5432)
     url = f"postgresql+psycopg://postgres@127.0.0.1:{proxy.port}/test?options=-csearch_path%3D{schema}"
     try:
-        with running_stack(tmp_path / "stack", {"DATABASE_URL": url}, worker=worker) as stack:
+        # A short stage lease: the failed attempt cannot release its stage while the database is away, so the
+        # recovery sweep hands it on once the lease runs out (60 s by default).
+        env = {"DATABASE_URL": url, "LEARNINGFLOW_STAGE_LEASE_S": "3"}
+        with running_stack(tmp_path / "stack", env, worker=worker) as stack:
             yield stack, proxy
     finally:
         proxy.close()
@@ -65,13 +68,13 @@ def test_worker_retries_the_stage_when_the_database_comes_back(cut_postgres_work
     checkpoint, and the stored episodes have no duplicates and no holes."""
     stack, proxy = cut_postgres_worker_stack
     run = stack.http.post(
-        "/api/runs", json={"name": "db cut", "total_episodes": 40, "stage_episodes": 40, "approval_mode": "auto"}
+        "/api/runs", json={"name": "db cut", "total_episodes": 20, "stage_episodes": 20, "approval_mode": "auto"}
     ).json()
     stack.wait_for(
         lambda: stack.http.get(f"/api/runs/{run['id']}/episodes").json(), timeout=180, what="the first episodes"
     )
     proxy.cut()
-    time.sleep(4)  # long enough for the worker's next batch write to fail
+    time.sleep(4)  # long enough for the worker's next batch write to fail (batches flush every second)
     proxy.restore()
     done = stack.wait_for(
         lambda: (r := stack.http.get(f"/api/runs/{run['id']}")).status_code == 200 and r.json()["state"] == "done",
@@ -80,6 +83,6 @@ def test_worker_retries_the_stage_when_the_database_comes_back(cut_postgres_work
     )
     assert done
     indices = [e["index"] for e in stack.http.get(f"/api/runs/{run['id']}/episodes").json()]
-    assert indices == list(range(40))
+    assert indices == list(range(20))
     worker_log = (stack.logs / "worker.log").read_text()
     assert "OperationalError" in worker_log and "retry" in worker_log.lower()

@@ -18,8 +18,11 @@ REPO = Path(__file__).resolve().parents[2]
 
 ADMIN = "admin"
 
-# Creates the first admin and an API token in the stack's database; prints the token.
+# Migrates the stack's database, creates the first admin and an API token; prints the token. One light
+# process (the CLI entry point imports every command and costs ~4 s more).
 _BOOTSTRAP = """
+from learningflow.cli.embedded import migrate
+migrate()
 from learningflow.auth.bootstrap import ensure_first_admin
 from learningflow.auth.service import create_token
 from learningflow.store.db import session_scope
@@ -109,7 +112,6 @@ def running_stack(data_dir: Path, extra_env: dict[str, str] | None = None, worke
     data_dir.mkdir(parents=True, exist_ok=True)
     env = _env(data_dir, extra_env or {})
     py = sys.executable
-    subprocess.run([py, "-m", "learningflow.cli.main", "migrate"], env=env, check=True, cwd=REPO, capture_output=True)
     boot = subprocess.run([py, "-c", _BOOTSTRAP], env=env, check=True, cwd=REPO, capture_output=True, text=True)
     port = free_port()
     procs = []
@@ -140,6 +142,16 @@ def running_stack(data_dir: Path, extra_env: dict[str, str] | None = None, worke
         stop_processes(procs)
         stack.http.close()
         stack.anonymous.close()
+
+
+LIVING = {"planning", "awaiting_review", "training", "evaluating", "paused"}
+
+
+def stop_living_runs(stack: Stack) -> None:
+    """Stop every run of the stack that has not ended (a stage in training ends at its boundary)."""
+    for run in stack.http.get("/api/runs").json():
+        if run["state"] in LIVING:
+            stack.http.post(f"/api/runs/{run['id']}/control", json={"action": "stop"})  # 409: ended meanwhile
 
 
 def _healthy(stack: Stack) -> bool:
