@@ -34,7 +34,7 @@ lint: $(STAMP)
 	$(VENV)/bin/ruff check .
 
 test: $(STAMP) assets system-deps lint
-	$(PY) -m pytest -q
+	$(PY) -m pytest -q --numprocesses=auto --maxprocesses=4 --dist loadscope
 
 clean:
 	rm -rf $(VENV) frontend/node_modules frontend/static/build .var

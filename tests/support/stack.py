@@ -139,9 +139,11 @@ def running_stack(data_dir: Path, extra_env: dict[str, str] | None = None, worke
         stack.wait_for(lambda: _healthy(stack), timeout=60, interval=0.2, what="server health")
         yield stack
     finally:
-        stop_processes(procs)
         stack.http.close()
         stack.anonymous.close()
+        # Test data is thrown away: a worker mid-stage or a server holding an endless event stream open
+        # need not be waited for as long as a real deployment would.
+        stop_processes(procs, timeout_s=3)
 
 
 LIVING = {"planning", "awaiting_review", "training", "evaluating", "paused"}

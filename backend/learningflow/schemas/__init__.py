@@ -3,6 +3,7 @@
 
 Below the runs, reports and api packages: it imports only rl, sim and the store's models."""
 
+from learningflow.schemas import requests
 from learningflow.schemas.requests import (
     PASSWORD_MAX_LENGTH,
     PASSWORD_MIN_LENGTH,
@@ -50,19 +51,7 @@ from learningflow.schemas.responses import (
     UserView,
 )
 
-REQUEST_MODELS = (
-    Approve,
-    CodeCheck,
-    EvaluationRequest,
-    Reject,
-    ReplayCreate,
-    RunAction,
-    RunCreate,
-    RunUpdate,
-    TokenCreate,
-    UserCreate,
-    UserUpdate,
-)
+REQUEST_MODELS = requests.REQUEST_MODELS
 
 __all__ = [
     "PASSWORD_MAX_LENGTH",

@@ -158,3 +158,9 @@ class UserUpdate(BaseModel):
     role: Role | None = None
     disabled: bool | None = None
     password: str | None = Field(default=None, min_length=PASSWORD_MIN_LENGTH, max_length=PASSWORD_MAX_LENGTH)
+
+
+# Every request body model of this module (the API tests check each is documented and rejects unknown keys).
+REQUEST_MODELS: tuple[type[BaseModel], ...] = tuple(
+    m for m in list(globals().values()) if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == __name__
+)

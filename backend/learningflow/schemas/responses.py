@@ -158,8 +158,8 @@ class SeriesView(BaseModel):
 # --- proposals and review -------------------------------------------------------------------------------------
 
 
-class AgentCallSummary(BaseModel):
-    """An agent call of a proposal: the stored row without prompt and response."""
+class _AgentCallFields(BaseModel):
+    """The stored fields of an agent call every view shows (prompt and response texts are read one by one)."""
 
     id: int
     run_id: int
@@ -173,6 +173,11 @@ class AgentCallSummary(BaseModel):
     completion_tokens: int
     cost_usd: float
     error: str
+
+
+class AgentCallSummary(_AgentCallFields):
+    """An agent call of a proposal: the stored row without prompt and response."""
+
     created_at: Timestamp
 
 
@@ -218,21 +223,9 @@ class AuditEntry(BaseModel):
     diff: str
 
 
-class AgentCallView(BaseModel):
+class AgentCallView(_AgentCallFields):
     """An agent call without its prompt and response texts (`reports.views.agent_call_view`)."""
 
-    id: int
-    run_id: int
-    proposal_id: int | None
-    role: str
-    provider: str
-    model: str
-    parsed: dict[str, Any]
-    latency_ms: float
-    prompt_tokens: int
-    completion_tokens: int
-    cost_usd: float
-    error: str
     created_at: IsoTime
     tokens: int = Field(description="prompt_tokens + completion_tokens")
 
