@@ -6,11 +6,13 @@ from pathlib import Path
 
 import plotly
 from fastapi import Depends, FastAPI, Request
+from fastapi.exceptions import RequestValidationError
 from fastapi.responses import FileResponse, JSONResponse
 from fastapi.staticfiles import StaticFiles
 
 from learningflow import __version__
 from learningflow.api import auth
+from learningflow.api.invalid import invalid_request
 from learningflow.api.routes import (
     admin_pages,
     docs,
@@ -44,6 +46,8 @@ def create_app() -> FastAPI:
         redoc_url=None,
     )
     auth.install(app)
+
+    app.add_exception_handler(RequestValidationError, invalid_request)
 
     @app.exception_handler(WorkflowError)
     async def _workflow_error(_request: Request, exc: WorkflowError) -> JSONResponse:

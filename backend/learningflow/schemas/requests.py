@@ -18,10 +18,37 @@ PASSWORD_MIN_LENGTH = 8
 PASSWORD_MAX_LENGTH = 256
 
 
-class RunCreate(BaseModel):
-    """A new run: scenario, budget, stage length and approval mode."""
+def _valid_text(value: object) -> object:
+    """Refuse text no database or JSON encoder can hold: a lone UTF-16 surrogate (from a "\\ud800" escape)."""
+    if isinstance(value, str):
+        try:
+            value.encode("utf-8")
+        except UnicodeEncodeError:
+            message = "text holds an unpaired surrogate (a lone \\ud800-\\udfff escape); send valid UTF-8"
+            raise ValueError(message) from None
+    elif isinstance(value, dict):
+        for key, item in value.items():
+            _valid_text(key)
+            _valid_text(item)
+    elif isinstance(value, list | tuple):
+        for item in value:
+            _valid_text(item)
+    return value
 
-    model_config = ConfigDict(extra="forbid")
+
+class RequestBody(BaseModel):
+    """Base of every request body: unknown keys, NaN / Infinity and unpaired surrogates are 422s naming the field."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    @field_validator("*", mode="before")
+    @classmethod
+    def _text_is_valid(cls, value: object) -> object:
+        return _valid_text(value)
+
+
+class RunCreate(RequestBody):
+    """A new run: scenario, budget, stage length and approval mode."""
 
     name: str = Field(default="", max_length=200)
     scenario: str = "merging"
@@ -67,18 +94,14 @@ class RunCreate(BaseModel):
         return self
 
 
-class Approve(BaseModel):
+class Approve(RequestBody):
     """Approve a proposal as it is, or with edited reward code."""
-
-    model_config = ConfigDict(extra="forbid")
 
     reward_code: str | None = Field(default=None, max_length=50_000)
     comment: str = Field(default="", max_length=5_000)
 
 
-class Reject(BaseModel):
-    model_config = ConfigDict(extra="forbid")
-
+class Reject(RequestBody):
     comment: str = Field(min_length=1, max_length=5_000)
 
     @field_validator("comment")
@@ -89,71 +112,55 @@ class Reject(BaseModel):
         return value
 
 
-class RunUpdate(BaseModel):
+class RunUpdate(RequestBody):
     """Change a living run: its approval policy."""
-
-    model_config = ConfigDict(extra="forbid")
 
     approval_mode: Literal["manual", "auto_curriculum", "auto"]
 
 
-class RunAction(BaseModel):
+class RunAction(RequestBody):
     """Pause, resume or stop a run (acted on at the next stage boundary while it trains)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     action: Literal["pause", "resume", "stop"]
 
 
-class CodeCheck(BaseModel):
+class CodeCheck(RequestBody):
     """Edited reward code to check (static checks and a dry run) before approving it."""
-
-    model_config = ConfigDict(extra="forbid")
 
     reward_code: str = Field(min_length=1, max_length=50_000)
 
 
-class EvaluationRequest(BaseModel):
+class EvaluationRequest(RequestBody):
     """Evaluate the latest checkpoint: episodes per S/C/TO cell, and the scenarios (default: all)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     episodes_per_cell: int = Field(default=100, ge=1, le=1000)
     scenarios: list[str] | None = Field(default=None, max_length=10)
 
 
-class ReplayCreate(BaseModel):
+class ReplayCreate(RequestBody):
     """Which stage's checkpoint to replay (default: the latest), in which cell (default: the stage's), seed."""
-
-    model_config = ConfigDict(extra="forbid")
 
     stage_index: int | None = Field(default=None, ge=0)
     cell: str | None = None
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
 
 
-class TokenCreate(BaseModel):
+class TokenCreate(RequestBody):
     """A new API token for the caller."""
-
-    model_config = ConfigDict(extra="forbid")
 
     name: str = Field(min_length=1, max_length=100, description="what the token is for, e.g. 'ci'")
 
 
-class UserCreate(BaseModel):
+class UserCreate(RequestBody):
     """A new account (admin only)."""
-
-    model_config = ConfigDict(extra="forbid")
 
     username: str = Field(min_length=1, max_length=64, pattern=r"^[A-Za-z0-9_.@-]+$")
     password: str = Field(min_length=PASSWORD_MIN_LENGTH, max_length=PASSWORD_MAX_LENGTH)
     role: Role = Role.viewer
 
 
-class UserUpdate(BaseModel):
+class UserUpdate(RequestBody):
     """Change an account (admin only): role, disabled, password; what is left out stays."""
-
-    model_config = ConfigDict(extra="forbid")
 
     role: Role | None = None
     disabled: bool | None = None
@@ -161,6 +168,6 @@ class UserUpdate(BaseModel):
 
 
 # Every request body model of this module (the API tests check each is documented and rejects unknown keys).
-REQUEST_MODELS: tuple[type[BaseModel], ...] = tuple(
-    m for m in list(globals().values()) if isinstance(m, type) and issubclass(m, BaseModel) and m.__module__ == __name__
+REQUEST_MODELS: tuple[type[RequestBody], ...] = tuple(
+    m for m in list(globals().values()) if isinstance(m, type) and issubclass(m, RequestBody) and m is not RequestBody
 )
