@@ -18,8 +18,10 @@ ARGS = [
 ]
 
 
-@pytest.fixture(scope="session")
+@pytest.fixture(scope="module")
 def browser():
+    """One Chromium per module: closing it ends every page a module left open (and their event streams to
+    the shared stack)."""
     if not CHROMIUM.exists():
         pytest.fail("/usr/bin/chromium is missing: run `make test` (it installs Debian's chromium)")
     from playwright.sync_api import sync_playwright
@@ -28,3 +30,4 @@ def browser():
         browser = p.chromium.launch(executable_path=str(CHROMIUM), args=ARGS)
         yield browser
         browser.close()
+

@@ -7,6 +7,8 @@ import re
 import pytest
 from playwright.sync_api import expect
 
+from tests.support.browser import click_for_response
+
 pytestmark = pytest.mark.browser
 
 
@@ -31,7 +33,8 @@ def test_create_approve_and_watch_live(browser, sqlite_stack, tmp_path):
     expect(page.locator("#reward-diff .cm-mergeView")).to_be_visible()
     first_id = page.locator("#proposal").get_attribute("data-proposal-id")
 
-    page.get_by_role("button", name="Approve").click()
+    approved = click_for_response(page, page.get_by_role("button", name="Approve"), "**/api/proposals/*/approve")
+    assert approved.status == 200
     # Episodes stream into the plotly charts while the worker trains.
     expect(page.locator("#chart-outcomes .main-svg").first).to_be_visible(timeout=120_000)
     expect(page.locator("#episode-count")).to_have_text("8", timeout=120_000)
