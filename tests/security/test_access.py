@@ -145,7 +145,8 @@ def test_session_cookie_flags(sqlite_stack):
     import httpx
 
     creds = sqlite_stack.add_user("cookie-viewer", "viewer")
-    for headers, secure in (({}, False), ({"X-Forwarded-Proto": "https"}, True)):
+    # No proxy is configured (LEARNINGFLOW_TRUSTED_PROXIES): a client's own X-Forwarded-Proto changes nothing.
+    for headers, secure in (({}, False), ({"X-Forwarded-Proto": "https"}, False)):
         form = {"username": creds[0], "password": creds[1]}
         response = httpx.post(sqlite_stack.base_url + "/login", data=form, headers=headers)
         assert response.status_code == 303
@@ -163,6 +164,26 @@ def test_login_is_rate_limited(sqlite_stack):
     blocked = anon.post("/login", data={"username": username, "password": password})
     assert blocked.status_code == 429 and int(blocked.headers["retry-after"]) > 0
     assert "too many failed logins" in blocked.text
+
+
+def test_forged_forwarded_for_headers_do_not_reset_the_login_limit(sqlite_stack):
+    """Without a configured proxy, X-Forwarded-For is the client's word: 12 wrong passwords, each 'from'
+    another address, are one client's, and the locked-out account cannot log in with a new header."""
+    username, password = sqlite_stack.add_user("forwarded-user", "viewer")
+    anon = sqlite_stack.anonymous
+    statuses = [
+        anon.post(
+            "/login",
+            data={"username": username, "password": "wrong-password"},
+            headers={"X-Forwarded-For": f"203.0.113.{i}"},
+        ).status_code
+        for i in range(12)
+    ]
+    assert statuses == [401] * 5 + [429] * 7
+    fresh = anon.post(
+        "/login", data={"username": username, "password": password}, headers={"X-Forwarded-For": "198.51.100.7"}
+    )
+    assert fresh.status_code == 429
 
 
 def test_api_tokens_and_logout_and_disabling(sqlite_stack):

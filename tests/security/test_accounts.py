@@ -42,6 +42,28 @@ def test_login_limiter_counts_failures_per_client_and_user():
     assert limiter.retry_after("1.2.3.4", "alice") == 0
 
 
+def test_login_limiter_also_counts_failures_per_account_from_any_client():
+    limiter = LoginLimiter(limit=2, window_s=60, account_limit=3)
+    for client in ("10.0.0.1", "10.0.0.2", "10.0.0.3"):  # one failure each: no client reaches its limit
+        limiter.failed(client, "bob")
+    assert 0 < limiter.retry_after("10.0.0.9", "bob") <= 60  # a fresh client meets the account's limit
+    assert limiter.retry_after("10.0.0.9", "carol") == 0
+
+
+def test_forwarded_headers_are_believed_only_from_configured_proxies(monkeypatch):
+    from learningflow.auth.settings import get_auth_settings
+    from learningflow.cli.embedded import server_command
+
+    monkeypatch.delenv("LEARNINGFLOW_TRUSTED_PROXIES", raising=False)
+    get_auth_settings.cache_clear()
+    assert "--no-proxy-headers" in server_command("127.0.0.1", 8000)
+    monkeypatch.setenv("LEARNINGFLOW_TRUSTED_PROXIES", "10.0.0.5")
+    get_auth_settings.cache_clear()
+    command = server_command("127.0.0.1", 8000)
+    assert "--proxy-headers" in command and "--forwarded-allow-ips=10.0.0.5" in command
+    get_auth_settings.cache_clear()
+
+
 def test_first_admin_gets_a_random_password_printed_once(data_dir, monkeypatch):
     from learningflow.auth.bootstrap import ensure_first_admin
     from learningflow.auth.service import authenticate

@@ -24,7 +24,12 @@ class AuthSettings(BaseSettings):
     cookie_secure: bool | None = None  # None: Secure exactly when the request came over HTTPS
     session_hours: float = Field(default=12.0, gt=0)
     login_failures: int = Field(default=5, ge=1)  # per client and username within login_window_s
+    login_failures_per_account: int = Field(default=20, ge=1)  # per username from any clients, same window
     login_window_s: float = Field(default=300.0, gt=0)
+    # Addresses of reverse proxies whose X-Forwarded-For / -Proto headers are believed (comma-separated, as
+    # uvicorn's --forwarded-allow-ips); empty: no proxy, the headers are ignored and a login's client is the
+    # connection's own address (uvicorn would otherwise trust them from 127.0.0.1).
+    trusted_proxies: str = Field(default="", max_length=2000)
 
 
 @lru_cache

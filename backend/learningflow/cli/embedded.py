@@ -43,6 +43,11 @@ def worker_command(concurrency: int = 2) -> list[str]:
 
 
 def server_command(host: str, port: int) -> list[str]:
+    """uvicorn serving the app; forwarded headers are believed only from LEARNINGFLOW_TRUSTED_PROXIES."""
+    from learningflow.auth.settings import get_auth_settings
+
+    proxies = get_auth_settings().trusted_proxies.strip()
+    forwarded = ["--proxy-headers", f"--forwarded-allow-ips={proxies}"] if proxies else ["--no-proxy-headers"]
     return [
         sys.executable,
         "-m",
@@ -53,6 +58,7 @@ def server_command(host: str, port: int) -> list[str]:
         host,
         "--port",
         str(port),
+        *forwarded,
     ]
 
 

@@ -20,7 +20,7 @@ from learningflow.store.models import ApiToken, User
 router = APIRouter(tags=["auth"])
 
 _settings = get_auth_settings()
-limiter = LoginLimiter(_settings.login_failures, _settings.login_window_s)
+limiter = LoginLimiter(_settings.login_failures, _settings.login_window_s, _settings.login_failures_per_account)
 
 
 def _safe_next(target: str) -> str:
