@@ -10,6 +10,7 @@ from learningflow.reward.policy import (
     FORBIDDEN_NAMES,
     MATH_NAMES,
     MAX_CODE_CHARS,
+    MAX_RANGE,
     METHOD_NAMES,
     MODULE_NAMES,
     NP_NAMES,
@@ -32,7 +33,7 @@ _ALLOWED_NODES: tuple[type[ast.AST], ...] = (
 _REFUSED_NODES: dict[type[ast.AST], str] = {
     ast.Import: "imports are not allowed; `math` and `np` (a numpy subset) are already available",
     ast.ImportFrom: "imports are not allowed; `math` and `np` (a numpy subset) are already available",
-    ast.While: "while loops are not allowed (they can run forever); use `for i in range(n)` with n <= 10000",
+    ast.While: f"while loops are not allowed (they can run forever); use `for i in range(n)` with n <= {MAX_RANGE}",
     ast.Lambda: "lambda is not allowed; write the expression inline",
     ast.FunctionDef: "nested functions are not allowed; inline the helper into reward()",
     ast.AsyncFunctionDef: "async functions are not allowed; write a plain `def reward(state):`",
