@@ -11,6 +11,7 @@ from fastapi.testclient import TestClient
 from learningflow.store.db import session_scope
 from learningflow.store.models import Decision, Episode, Evaluation, Proposal, Run, Stage, User
 from sqlalchemy import insert
+from sqlmodel import select
 
 REWARD = "def reward(state):\n    return state['v'], {'speed': state['v']}\n"
 
@@ -169,3 +170,33 @@ def test_a_run_without_curriculum_shows_no_eps_schedule(stored):
     assert "no curriculum" in stored["client"].get(f"/runs/{beta}/report.md").text
     assert "eps = max(0.05, 0.3 x 0.8^stage)" in stored["client"].get(f"/runs/{alpha}/report.md").text
     assert set(stored["client"].get(f"/api/runs/{beta}/series").json()["eps"]) == {1.0}
+
+
+HOSTILE_NAME = "<script>alert('name')</script> | x"
+HOSTILE_CODE = "def reward(state):\n    # ```\n    # <img src=x onerror=alert(1)>\n    return 0.0, {}\n"
+
+
+def test_markdown_reports_carry_no_live_html(stored):
+    """Run names, comments, analyses and reward code reach a Markdown viewer that renders HTML as text."""
+    from markdown_it import MarkdownIt
+
+    with session_scope() as session:
+        run = session.get(Run, stored["alpha"])
+        run.name = HOSTILE_NAME
+        proposal = session.exec(select(Proposal).where(Proposal.run_id == run.id)).first()
+        proposal.curriculum_analysis = "<iframe src=//evil></iframe> **bold stays markdown**"
+        proposal.reward_code = HOSTILE_CODE
+        decision = session.exec(select(Decision).where(Decision.proposal_id == proposal.id)).first()
+        decision.comment, decision.final_code = "<b onmouseover=alert(2)>ok</b>", HOSTILE_CODE
+        session.add_all([run, proposal, decision])
+    viewer = MarkdownIt("commonmark", {"html": True})  # what a permissive Markdown viewer does
+    for url in (f"/runs/{stored['alpha']}/report.md", f"/compare/report.md?{stored['query']}"):
+        text = stored["client"].get(url).raise_for_status().text
+        rendered = viewer.render(text)
+        for tag in ("<script", "<iframe", "<img", "<b "):
+            assert tag not in rendered, f"{url}: {tag} rendered as HTML"
+        assert "&lt;script&gt;" in rendered or "&amp;lt;script&amp;gt;" in rendered  # shown, as text
+        assert "onerror=alert(1)" in rendered  # the reward code is all there, inside its code block
+    assert "<strong>bold stays markdown</strong>" in viewer.render(
+        stored["client"].get(f"/runs/{stored['alpha']}/report.md").text
+    )

@@ -4,6 +4,7 @@ The renderers take the template too: a comparison (`reports.compare`) goes throu
 
 from __future__ import annotations
 
+import re
 import shutil
 import subprocess
 import tempfile
@@ -128,6 +129,24 @@ def _recent_outcomes(series: dict, n: int) -> dict | None:
     return {"episodes": count, **{o: round(100 * v / count, 1) for o, v in totals.items()}}
 
 
+def md_text(text: object) -> str:
+    """Text for a Markdown report: `<`, `>` and `&` as entities, so a viewer that renders HTML shows a run
+    name, a comment or an agent's analysis as text and runs nothing; Markdown syntax still reads."""
+    return str(text or "").replace("&", "&amp;").replace("<", "&lt;").replace(">", "&gt;")
+
+
+def md_cell(text: object) -> str:
+    """`md_text` on one line for a table cell: a `|` cannot end the cell."""
+    return md_text(text).replace("|", "\\|").replace("\r", " ").replace("\n", " ")
+
+
+def fence(text: object, info: str = "") -> str:
+    """A fenced code block whose fence is longer than any backtick run inside, so code cannot close it."""
+    body = str(text or "")
+    ticks = "`" * max(3, 1 + max((len(run) for run in re.findall(r"`+", body)), default=0))
+    return f"{ticks}{info}\n{body}\n{ticks}"
+
+
 @lru_cache
 def _env() -> Environment:
     env = Environment(
@@ -136,6 +155,7 @@ def _env() -> Environment:
         undefined=StrictUndefined,
     )
     env.filters["markdown"] = lambda text: Markup(_markdown.render(text or ""))
+    env.filters.update(md_text=md_text, md_cell=md_cell, fence=fence)
     return env
 
 
