@@ -12,6 +12,7 @@ from fastapi.staticfiles import StaticFiles
 
 from learningflow import __version__
 from learningflow.api import auth
+from learningflow.api.headers import SecurityHeaders
 from learningflow.api.invalid import invalid_request
 from learningflow.api.routes import (
     admin_pages,
@@ -46,6 +47,7 @@ def create_app() -> FastAPI:
         redoc_url=None,
     )
     auth.install(app)
+    app.add_middleware(SecurityHeaders)
 
     app.add_exception_handler(RequestValidationError, invalid_request)
 

@@ -81,6 +81,8 @@
     li.appendChild(b); $("replay-list").appendChild(li);
   }
 
+  // Enter in a field of the form records nothing and must not navigate (the button records).
+  $("replay-form").addEventListener("submit", (ev) => ev.preventDefault());
   $("replay-record").addEventListener("click", async () => {
     const btn = $("replay-record");
     $("replay-error").textContent = "";
