@@ -169,7 +169,7 @@ def test_timeouts_pause_the_run_and_resume_continues(agent_stack, server):
 def test_malformed_http_body_pauses_the_run(agent_stack, server):
     server.enqueue(malformed_json())
     run = _settled(agent_stack, _start(agent_stack), "paused")
-    assert "could not be reached" in run["error"]
+    assert "answered with something unusable" in run["error"] and ".." not in run["error"]
 
 
 def test_reviewer_rejection_reaches_the_next_prompts(agent_stack, server):

@@ -148,6 +148,9 @@ def prompt_context(ctx: PlanningContext) -> dict:
     }
 
 
+UNUSABLE_REPLIES = frozenset({"malformed_response", "client_error"})  # provider failures that are not outages
+
+
 def _call(responder: Responder, role: str, shared: dict, inputs: dict, ctx: PlanningContext, calls) -> str:
     """Render the role's template, ask the responder, keep the call; a provider failure pauses the round."""
     template = f"{role}.j2"
@@ -157,8 +160,10 @@ def _call(responder: Responder, role: str, shared: dict, inputs: dict, ctx: Plan
         reply = responder.respond(role, prompt, ctx, inputs)
     except ProviderError as exc:
         calls.append(AgentCallRecord(role=role, prompt=prompt, reply=None, error=f"{exc.kind}: {exc.message}"))
+        unusable = exc.kind in UNUSABLE_REPLIES  # it answered, but not in a form anyone can use
+        what = "answered with something unusable" if unusable else "could not be reached"
         raise PlanningPaused(
-            f"the {role.replace('_', ' ')} agent could not be reached: {exc.message}. "
+            f"the {role.replace('_', ' ')} agent {what}: {exc.message.rstrip('. ')}. "
             "Nothing is lost; fix the cause and resume the run.",
             calls,
         ) from exc
