@@ -42,13 +42,15 @@ async def run_events(
                     items, state = await run_in_threadpool(feed.fetch, run_id, last)
                 else:
                     state = shared.state
+                if not items and state in TERMINAL:  # the shared buffer may lag a change just made (an
+                    items, state = await run_in_threadpool(feed.fetch, run_id, last)  # evaluation): ask the table
+                    if not items and state in TERMINAL:  # nothing more will come: end the stream
+                        yield {"event": "end", "data": json.dumps({"state": state})}
+                        return
                 for item in items:
                     last = item.id
                     yield {"id": str(item.id), "event": item.kind, "data": item.data}
                 if not items:
-                    if state in TERMINAL:  # nothing more will come: end the stream
-                        yield {"event": "end", "data": json.dumps({"state": state})}
-                        return
                     with contextlib.suppress(TimeoutError):
                         await asyncio.wait_for(shared.changed.wait(), timeout=15)
         finally:
