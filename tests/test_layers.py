@@ -26,6 +26,7 @@ LAYERS: list[set[str]] = [
     {"runs"},
     {"evaluations"},
     {"queue"},
+    {"experiments"},
     {"reports"},
     {"api"},
     {"cli", "learningflow_worker"},

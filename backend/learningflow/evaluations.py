@@ -13,7 +13,7 @@ from pathlib import Path
 from sqlmodel import select
 
 from learningflow import events
-from learningflow.rl.evaluation import matrix_jobs
+from learningflow.rl.evaluation import EVAL_SEED_BASE, matrix_jobs
 from learningflow.runs import Conflict, WorkflowError, get_run, set_state
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
 from learningflow.store.db import session_scope
@@ -30,7 +30,9 @@ class EvaluationPlan:
     jobs: list[dict]
 
 
-def start(run_id: int, episodes_per_cell: int, scenarios: list[str] | None = None) -> EvaluationPlan:
+def start(
+    run_id: int, episodes_per_cell: int, scenarios: list[str] | None = None, seed_base: int = EVAL_SEED_BASE
+) -> EvaluationPlan:
     """Check the run can be evaluated now and mark it `evaluating`; returns the cell jobs to fan out."""
     try:
         for name in scenarios or []:
@@ -49,7 +51,7 @@ def start(run_id: int, episodes_per_cell: int, scenarios: list[str] | None = Non
         if latest is None:
             raise WorkflowError(f"run {run_id} has no checkpoint yet: train at least one stage first")
         try:
-            jobs = matrix_jobs(latest.path, scenarios or list(SCENARIOS), None, episodes_per_cell)
+            jobs = matrix_jobs(latest.path, scenarios or list(SCENARIOS), None, episodes_per_cell, seed_base=seed_base)
         except ValueError as exc:
             raise WorkflowError(str(exc)) from None
         plan = EvaluationPlan(run_id, run.state, latest.path, jobs)
@@ -84,7 +86,12 @@ def finish(run_id: int, previous_state: str, checkpoint: str, cells: list[dict])
 
 def fail(run_id: int, previous_state: str, reason: str) -> None:
     """A cell failed: the run goes back to where it was, with the reason shown."""
+    put_back(run_id, previous_state, error=f"evaluation failed: {reason}")
+
+
+def put_back(run_id: int, previous_state: str, error: str = "") -> None:
+    """The run leaves `evaluating` for the state it had before (with `error` shown, if any)."""
     with session_scope() as session:
         run = get_run(session, run_id)
-        set_state(session, run, RunState(previous_state), error=f"evaluation failed: {reason}")
+        set_state(session, run, RunState(previous_state), error=error)
     events.announce(run_id)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import logging
 import threading
+from collections.abc import Callable
 from datetime import timedelta
 
 from pydantic import Field
@@ -147,8 +148,9 @@ def recover_stalled(dispatcher) -> list[tuple[str, int, int]]:
 class Sweeper:
     """Run `recover_stalled` now and then every half lease, in a daemon thread of the worker."""
 
-    def __init__(self, dispatcher, interval_s: float | None = None):
+    def __init__(self, dispatcher, interval_s: float | None = None, also: tuple[Callable[[], object], ...] = ()):
         self.dispatcher = dispatcher
+        self.also = also  # more recovery of the layers above, e.g. experiment runs left unevaluated
         self.interval_s = interval_s or lease_settings().stage_lease_s / 2
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._loop, name="stage-sweeper", daemon=True)
@@ -157,6 +159,8 @@ class Sweeper:
         while True:
             try:
                 recover_stalled(self.dispatcher)
+                for recover in self.also:
+                    recover()
             except Exception as exc:  # database or broker briefly away: the next sweep tries again
                 log.warning("recovery sweep failed: %s", exc)
             if self._stop.wait(self.interval_s):

@@ -53,8 +53,10 @@ def redact_url(value: str) -> str:
     if (netloc, query) == (parts.netloc, parts.query):
         return value
     # by hand: urlunsplit would drop the "//" of an empty host (sqlite:////path)
-    return f"{parts.scheme}://{netloc}{parts.path}" + (f"?{query}" if query else "") + (
-        f"#{parts.fragment}" if parts.fragment else ""
+    return (
+        f"{parts.scheme}://{netloc}{parts.path}"
+        + (f"?{query}" if query else "")
+        + (f"#{parts.fragment}" if parts.fragment else "")
     )
 
 

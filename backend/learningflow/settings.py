@@ -27,6 +27,7 @@ class Settings(BaseSettings):
     frontend_dir: Path = REPO_ROOT / "frontend"
     prompts_dir: Path = REPO_ROOT / "prompts"
     sse_poll_s: float = 0.5  # s, fallback poll of the event table when no Redis wakes us up
+    experiment_max_runs: int = Field(200, ge=1)  # runs one experiment may hold (scenarios x methods x ... x seeds)
 
     def resolved_database_url(self) -> str:
         return self.database_url or f"sqlite:///{self.data_dir / 'learningflow.db'}"

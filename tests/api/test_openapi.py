@@ -170,7 +170,9 @@ def test_no_response_claims_rfc3339_times(spec):
     names = {
         name
         for name, obj in vars(schemas.responses).items()
-        if inspect.isclass(obj) and issubclass(obj, BaseModel) and obj.__module__ == schemas.responses.__name__
+        if inspect.isclass(obj)
+        and issubclass(obj, BaseModel)
+        and obj.__module__ == schemas.responses.__name__
         and not name.startswith("_")  # shared bases are not schemas of their own
     }
     response_schemas = {name: schema for name, schema in spec["components"]["schemas"].items() if name in names}

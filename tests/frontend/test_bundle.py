@@ -53,8 +53,7 @@ def browser():
         from playwright.sync_api import sync_playwright
     except ImportError:  # pragma: no cover - environment problem, not a code problem
         pytest.fail(
-            "the Python package `playwright` is missing: install the test extras "
-            "(`pip install -e '.[test]'`)",
+            "the Python package `playwright` is missing: install the test extras (`pip install -e '.[test]'`)",
             pytrace=False,
         )
     if not CHROMIUM.exists() and not shutil.which("chromium"):

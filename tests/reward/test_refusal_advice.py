@@ -34,8 +34,10 @@ CASES = {
         _code("try:", "    total = 1.0 / state.speed", "except ZeroDivisionError:", "    total = 0.0"),
         _code("total = 1.0 / state.speed if state.speed != 0 else 0.0"),
     ),
-    "raise": (_code("total = 0.0", "if state.collided:", "    raise ValueError('crash')"),
-              _code("total = 0.0", "if state.collided:", "    total = -10.0")),
+    "raise": (
+        _code("total = 0.0", "if state.collided:", "    raise ValueError('crash')"),
+        _code("total = 0.0", "if state.collided:", "    total = -10.0"),
+    ),
     "f-string": (
         "def reward(state):\n    total = 0.0\n    return total, {f'speed': total}\n",
         "def reward(state):\n    total = 0.0\n    return total, {'speed': total}\n",

@@ -134,7 +134,8 @@ def test_curriculum_replans_every_stage_and_reward_every_interval(data_dir, monk
         assert proposal_view(props[1], run)["next_reward_stage"] == 2
         assert proposal_view(props[3], run)["next_reward_stage"] is None
         streamed = [
-            e.payload["eps"] for e in s.exec(select(RunEvent).where(RunEvent.run_id == run_id)).all()
+            e.payload["eps"]
+            for e in s.exec(select(RunEvent).where(RunEvent.run_id == run_id)).all()
             if e.kind == "episodes"
         ]
         assert streamed == pytest.approx([0.5, 0.25, 0.125, 0.1])

@@ -38,8 +38,11 @@ def test_only_admins_open_the_admin_page(sqlite_stack, people):
         refused = people[role].get("/admin", headers=HTML)
         assert refused.status_code == 403 and "Not allowed" in refused.text
         assert "this needs the admin role" in refused.text and "admin_password" not in refused.text
-        assert people[role].get("/admin", headers={"Accept": "application/json"}).json()["detail"].startswith(
-            "this needs the admin role"
+        assert (
+            people[role]
+            .get("/admin", headers={"Accept": "application/json"})
+            .json()["detail"]
+            .startswith("this needs the admin role")
         )
         home = people[role].get("/", headers=HTML).text
         assert 'href="/admin"' not in home and 'href="/account"' in home
@@ -64,8 +67,10 @@ def test_a_viewer_sees_no_controls_a_reviewer_does(sqlite_stack, people):
         lambda: (p := stack.run(run["id"])["latest_proposal"]) and p["status"] == "pending" and p, what="proposal"
     )
     stack.wait_state(run["id"], "awaiting_review")
-    viewer = {path: people["viewer"].get(path, headers=HTML).text
-              for path in ("/", f"/runs/{run['id']}", f"/proposals/{proposal['id']}")}
+    viewer = {
+        path: people["viewer"].get(path, headers=HTML).text
+        for path in ("/", f"/runs/{run['id']}", f"/proposals/{proposal['id']}")
+    }
     reviewer = {path: people["reviewer"].get(path, headers=HTML).text for path in viewer}
     assert 'id="new-run"' not in viewer["/"] and 'id="viewer-note"' in viewer["/"]
     assert 'id="new-run"' in reviewer["/"] and 'id="viewer-note"' not in reviewer["/"]

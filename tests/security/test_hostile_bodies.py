@@ -63,9 +63,7 @@ def test_hostile_values_are_clear_4xx_and_change_nothing(sqlite_stack, targets, 
     url = route.format(**targets)
     before = _stored(stack)
 
-    @given(
-        fields=st.dictionaries(st.sampled_from(FIELDS[route]), st.sampled_from(HOSTILE), min_size=1, max_size=3)
-    )
+    @given(fields=st.dictionaries(st.sampled_from(FIELDS[route]), st.sampled_from(HOSTILE), min_size=1, max_size=3))
     @settings(max_examples=15, deadline=None, suppress_health_check=list(HealthCheck), database=None)
     def send(fields):
         response = stack.http.request(

@@ -85,8 +85,17 @@ def test_unset_secrets_say_so_and_the_llm_key_is_read_from_its_variable(monkeypa
 
 
 def test_secret_names_are_whole_words():
-    for name in ("secret_key", "admin_password", "api_token", "apiKey", "OPENAI_API_KEY", "db-passwd", "credentials",
-                 "Authorization", "proxy_authorization"):
+    for name in (
+        "secret_key",
+        "admin_password",
+        "api_token",
+        "apiKey",
+        "OPENAI_API_KEY",
+        "db-passwd",
+        "credentials",
+        "Authorization",
+        "proxy_authorization",
+    ):
         assert is_secret_name(name), name
     for name in ("max_tokens", "keyboard_layout", "monkey", "database_url", "session_hours", "passage", "api_key_env"):
         assert not is_secret_name(name), name

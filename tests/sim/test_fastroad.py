@@ -10,8 +10,7 @@ from learningflow.sim.scenarios import make_unwrapped
 
 
 def trace(scenario: str, fast: bool, seed: int, steps: int, cell: str):
-    env = make_unwrapped(scenario, cell=cell,
-                         config={"fast_road": fast, "low_level": "highway"})
+    env = make_unwrapped(scenario, cell=cell, config={"fast_road": fast, "low_level": "highway"})
     env.reset(seed=seed)
     assert isinstance(env.road, FastRoad) == fast
     assert all(isinstance(v, FastIDMVehicle) == fast for v in env.road.vehicles[1:])
@@ -19,16 +18,15 @@ def trace(scenario: str, fast: bool, seed: int, steps: int, cell: str):
     rows = []
     for _ in range(steps):
         _, _, term, trunc, _ = env.step(rng.integers([5, 5, 3]))
-        rows.append([(*v.position, v.heading, v.speed, v.crashed, hash(v.lane_index))
-                     for v in env.road.vehicles])
+        rows.append([(*v.position, v.heading, v.speed, v.crashed, hash(v.lane_index)) for v in env.road.vehicles])
         if term or trunc:
             break
     return rows
 
 
-@pytest.mark.parametrize("scenario,cell", [("merging", "high/aggressive"),
-                                           ("merging", "high/random"),
-                                           ("overtaking", "high/aggressive")])
+@pytest.mark.parametrize(
+    "scenario,cell", [("merging", "high/aggressive"), ("merging", "high/random"), ("overtaking", "high/aggressive")]
+)
 def test_fast_road_trajectories_identical_to_stock(scenario, cell):
     for seed in range(2):
         stock = trace(scenario, False, seed, 20, cell)

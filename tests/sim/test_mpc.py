@@ -29,9 +29,18 @@ def drive(solver: str, start, plan, seconds: float, comfort_acc: float = 3.0):
         if i % 15 == 0:
             lane, wp, v_ref = plan(t, veh)
         s0, r0 = lane.local_coordinates(veh.position)
-        ref = lane_reference(lane, s0=s0, r0=r0, speed=veh.speed, heading=veh.heading,
-                             v_ref=v_ref, waypoint_s=wp, horizon=cfg.horizon, dt=cfg.dt,
-                             comfort_acc=comfort_acc)
+        ref = lane_reference(
+            lane,
+            s0=s0,
+            r0=r0,
+            speed=veh.speed,
+            heading=veh.heading,
+            v_ref=v_ref,
+            waypoint_s=wp,
+            horizon=cfg.horizon,
+            dt=cfg.dt,
+            comfort_acc=comfort_acc,
+        )
         cmd = ctl.step(np.r_[veh.position, veh.heading, veh.speed], ref)
         veh.act({"acceleration": cmd.acceleration, "steering": cmd.steering})
         veh.step(SIM_DT)
@@ -57,8 +66,7 @@ def test_model_matches_highway_env_vehicle_step():
 
 @pytest.mark.parametrize("solver", ["sqp", "ipopt"])
 def test_golden_straight_tracking(solver):
-    traj, ctl = drive(solver, (0, 0.6, 0.05, 20), lambda t, v: (LANES[0], ahead(LANES[0], v, 30),
-                                                                  25.0), 8)
+    traj, ctl = drive(solver, (0, 0.6, 0.05, 20), lambda t, v: (LANES[0], ahead(LANES[0], v, 30), 25.0), 8)
     end = traj[-1]
     assert abs(end[2]) < 0.05 and abs(end[3]) < 0.01 and abs(end[4] - 25) < 0.1
     assert traj[:, 2].min() > -0.1 and traj[:, 2].max() < 0.65  # no overshoot past the centre
@@ -67,8 +75,7 @@ def test_golden_straight_tracking(solver):
 
 @pytest.mark.parametrize("solver", ["sqp", "ipopt"])
 def test_golden_lane_change(solver):
-    traj, ctl = drive(solver, (0, 0, 0, 25), lambda t, v: (LANES[1], ahead(LANES[1], v, 30),
-                                                          25.0), 6)
+    traj, ctl = drive(solver, (0, 0, 0, 25), lambda t, v: (LANES[1], ahead(LANES[1], v, 30), 25.0), 6)
     at = {round(r[0], 2): r for r in traj}
     assert abs(at[3.0][2] - 4) < 0.15  # lane reached within ~3 s
     end = traj[-1]
@@ -80,8 +87,7 @@ def test_golden_lane_change(solver):
 
 @pytest.mark.parametrize("solver", ["sqp", "ipopt"])
 def test_golden_stop(solver):
-    traj, ctl = drive(solver, (0, 0, 0, 15), lambda t, v: (LANES[0], ahead(LANES[0], v, 10),
-                                                          0.0), 8)
+    traj, ctl = drive(solver, (0, 0, 0, 15), lambda t, v: (LANES[0], ahead(LANES[0], v, 10), 0.0), 8)
     end = traj[-1]
     assert abs(end[4]) < 0.05 and abs(end[2]) < 0.01
     assert traj[:, 4].min() > -0.1  # never reverses
@@ -98,9 +104,17 @@ def test_solvers_reach_the_same_optimum():
         state = np.array([0, rng.uniform(-2, 2), rng.uniform(-0.2, 0.2), rng.uniform(0, 30)])
         lane = LANES[int(rng.integers(2))]
         s0, r0 = lane.local_coordinates(state[:2])
-        ref = lane_reference(lane, s0=s0, r0=r0, speed=state[3], heading=state[2],
-                             v_ref=rng.uniform(0, 30), waypoint_s=s0 + rng.uniform(5, 50),
-                             horizon=10, dt=0.1)
+        ref = lane_reference(
+            lane,
+            s0=s0,
+            r0=r0,
+            speed=state[3],
+            heading=state[2],
+            v_ref=rng.uniform(0, 30),
+            waypoint_s=s0 + rng.uniform(5, 50),
+            horizon=10,
+            dt=0.1,
+        )
         sqp.reset()
         ipo.reset()
         a, b = sqp.step(state, ref), ipo.step(state, ref)
@@ -111,8 +125,7 @@ def test_solvers_reach_the_same_optimum():
 def test_failed_solve_falls_back_to_a_safe_counted_command():
     ctl = MPCController(MPCConfig(solver="sqp", max_iter=1))
     state = np.array([0.0, 3.0, 0.3, 20.0])  # far from a reference that jumps: 1 iteration fails
-    ref = lane_reference(LANES[0], s0=0, r0=3, speed=20, heading=0.3, v_ref=0, waypoint_s=8,
-                         horizon=10, dt=0.1)
+    ref = lane_reference(LANES[0], s0=0, r0=3, speed=20, heading=0.3, v_ref=0, waypoint_s=8, horizon=10, dt=0.1)
     cmd = ctl.step(state, ref)
     assert not cmd.ok
     assert ctl.stats.fallbacks == 1 and ctl.stats.fallback_rate == 1.0
@@ -122,8 +135,7 @@ def test_failed_solve_falls_back_to_a_safe_counted_command():
 
 
 def test_controls_respect_bounds_and_rates():
-    traj, ctl = drive("sqp", (0, 0, 0, 5), lambda t, v: (LANES[1], ahead(LANES[1], v, 8), 30.0),
-                      3)
+    traj, ctl = drive("sqp", (0, 0, 0, 5), lambda t, v: (LANES[1], ahead(LANES[1], v, 8), 30.0), 3)
     b = ctl.config.bounds
     assert ctl.stats.fallbacks == 0
     acc = np.diff(traj[:, 4]) / SIM_DT
@@ -149,8 +161,7 @@ def test_jit_falls_back_silently_without_a_compiler(monkeypatch):
     solver = solvers.MPCSolver(MPCConfig(jit=True))
     assert solver.jit is False
     ctl = MPCController(MPCConfig(), solver=solver)
-    ref = lane_reference(LANES[0], s0=0, r0=0, speed=20, heading=0, v_ref=20, waypoint_s=30,
-                         horizon=10, dt=0.1)
+    ref = lane_reference(LANES[0], s0=0, r0=0, speed=20, heading=0, v_ref=20, waypoint_s=30, horizon=10, dt=0.1)
     assert ctl.step(np.array([0.0, 0.0, 0.0, 20.0]), ref).ok
 
 
@@ -188,8 +199,7 @@ def test_solvers_are_per_thread_and_solve_in_parallel_threads():
 
     def drive_in_thread(name):
         try:
-            traj, ctl = drive("sqp", (0, 0, 0, 25), lambda t, v: (LANES[1], ahead(LANES[1], v, 30),
-                                                                  25.0), 2)
+            traj, ctl = drive("sqp", (0, 0, 0, 25), lambda t, v: (LANES[1], ahead(LANES[1], v, 30), 25.0), 2)
             results[name] = (traj[-1], ctl.solver is not main)
         except Exception as exc:  # pragma: no cover - reported below
             errors.append(exc)

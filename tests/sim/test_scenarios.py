@@ -142,9 +142,8 @@ def test_observation_matrix_layout(scenario):
     assert obs[0, 0] == pytest.approx((base.destination[0] - ego.position[0]) / base.route_length)
     assert obs[0, 2] == pytest.approx(ego.speed / base.cfg.speed_limit)
     present = min(n, base.cfg.n_obs)
-    assert np.all(obs[1:1 + present, 4] == 1.0) and np.all(obs[1 + present:] == 0.0)
-    dist = np.hypot(obs[1:1 + present, 0] * base.cfg.perception_distance,
-                    obs[1:1 + present, 1] * 10.0)
+    assert np.all(obs[1 : 1 + present, 4] == 1.0) and np.all(obs[1 + present :] == 0.0)
+    dist = np.hypot(obs[1 : 1 + present, 0] * base.cfg.perception_distance, obs[1 : 1 + present, 1] * 10.0)
     assert np.all(np.diff(dist) >= -1e-3)  # nearest first
     assert np.abs(obs).max() <= 5.0
 
@@ -245,8 +244,7 @@ def test_sample_positions_keeps_gaps_and_fails_clearly():
 
 def test_per_substep_resolving_also_drives_the_scripted_merge():
     """mpc_substeps=1 re-solves at every simulation sub-step (15 solves per policy step)."""
-    env = make_env("merging", cell="empty/normal",
-                   config={"mpc_substeps": 1, "mpc": {"horizon": 15}})
+    env = make_env("merging", cell="empty/normal", config={"mpc_substeps": 1, "mpc": {"horizon": 15}})
     infos, _ = run_episode(env, merge, 0)
     assert infos[-1]["outcome"] == "success"
     stats = env.unwrapped.controller.stats

@@ -19,4 +19,3 @@ def click_for_response(page, locator, url_pattern: str, attempts: int = 3):
         except PlaywrightTimeout:
             if attempt == attempts - 1:
                 raise
-

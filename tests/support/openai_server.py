@@ -100,7 +100,7 @@ PLAIN_TEXT = (
     "the speed component dominates the return, so the collision penalty should weigh more."
 )
 
-REWARD_OK = '''Analysis: collisions dominate failures, so the penalty grows and progress is kept.
+REWARD_OK = """Analysis: collisions dominate failures, so the penalty grows and progress is kept.
 
 ```python
 def reward(state):
@@ -112,14 +112,14 @@ def reward(state):
                   "success": success}
     return sum(components.values()), components
 ```
-'''
+"""
 
 NO_CODE_BLOCK = (
     "I would increase the collision penalty to -10 and keep the progress term at 0.5; the "
     "reward is the sum of progress, speed, collision and success terms."
 )
 
-TWO_CODE_BLOCKS = '''First version:
+TWO_CODE_BLOCKS = """First version:
 
 ```python
 def reward(state):
@@ -133,20 +133,20 @@ def reward(state):
     c = {"progress": state.progress, "collision": -5.0 if state.collided else 0.0}
     return sum(c.values()), c
 ```
-'''
+"""
 
-WRONG_SIGNATURE = '''```python
+WRONG_SIGNATURE = """```python
 def compute_reward(obs, action, info):
     return obs[0], {"progress": obs[0]}
 ```
-'''
+"""
 
-CODE_THAT_RAISES = '''```python
+CODE_THAT_RAISES = """```python
 def reward(state):
     ratio = state.front_gap / (state.speed - state.speed)
     return ratio, {"gap": ratio}
 ```
-'''
+"""
 
 CURRICULUM_JSON = '{"cell": "medium/normal", "rationale": "success above 90% on low density"}'
 
@@ -221,12 +221,17 @@ class OpenAITestServer:
         sock.bind((self._host, 0))
         self._port = sock.getsockname()[1]
         config = uvicorn.Config(
-            self.app, log_level="warning", access_log=False, lifespan="off",
+            self.app,
+            log_level="warning",
+            access_log=False,
+            lifespan="off",
             timeout_graceful_shutdown=1,
         )
         self._server = uvicorn.Server(config)
         self._thread = threading.Thread(
-            target=self._server.run, kwargs={"sockets": [sock]}, name="openai-test-server",
+            target=self._server.run,
+            kwargs={"sockets": [sock]},
+            name="openai-test-server",
             daemon=True,
         )
         self._thread.start()
@@ -257,13 +262,12 @@ class OpenAITestServer:
             except ValueError:
                 body = raw.decode("utf-8", "replace")
             with self._lock:
-                self._requests.append(
-                    RecordedRequest(request.method, request.url.path, dict(request.headers), body)
-                )
+                self._requests.append(RecordedRequest(request.method, request.url.path, dict(request.headers), body))
                 reply = self._queue.popleft() if self._queue else None
             if reply is None:
-                return _json(418, {"error": {"message": "test server: no scripted reply left",
-                                             "type": "script_exhausted"}})
+                return _json(
+                    418, {"error": {"message": "test server: no scripted reply left", "type": "script_exhausted"}}
+                )
             await self._pause(reply.delay_s)
             return self._render(reply, body)
 
@@ -288,7 +292,9 @@ class OpenAITestServer:
                 content["model"] = asked or "test-model"
             content = json.dumps(content)
         return Response(
-            content=content, status_code=reply.status, media_type=reply.content_type,
+            content=content,
+            status_code=reply.status,
+            media_type=reply.content_type,
             headers=reply.headers,
         )
 

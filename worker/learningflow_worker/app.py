@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from celery.signals import worker_ready
+from learningflow.experiments.lifecycle import evaluate_due
 from learningflow.leases import Sweeper
 from learningflow.queue import CeleryDispatcher, get_celery
 
@@ -12,5 +13,6 @@ celery_app.conf.include = ["learningflow_worker.tasks"]
 
 @worker_ready.connect
 def _start_recovery_sweep(**_kwargs) -> None:
-    """Requeue stages whose worker died (SIGKILL, lost machine) now and every half lease."""
-    Sweeper(CeleryDispatcher()).start()
+    """Requeue stages whose worker died (SIGKILL, lost machine) now and every half lease, and evaluate experiment
+    runs whose evaluation was never queued (the worker died between the last stage and the fan-out)."""
+    Sweeper(CeleryDispatcher(), also=(evaluate_due,)).start()

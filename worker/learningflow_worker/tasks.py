@@ -6,6 +6,7 @@ from dataclasses import asdict
 
 from celery.utils.log import get_task_logger
 from learningflow import evaluations, runs
+from learningflow.experiments import lifecycle as experiment_lifecycle
 from learningflow.queue import CeleryDispatcher
 from learningflow.reports import replay
 from learningflow.rl import evaluation as rl_evaluation
@@ -30,6 +31,7 @@ def train(run_id: int, stage_index: int) -> None:
     runs.run_stage(run_id, stage_index, CeleryDispatcher())
     if runs.stage_done(run_id, stage_index):
         celery_app.send_task("learningflow.record_replay", args=[run_id, stage_index])
+        experiment_lifecycle.evaluate_due(run_id)  # the last stage of an experiment's run: evaluate it
 
 
 @celery_app.task(name="learningflow.record_replay")

@@ -19,6 +19,8 @@ from learningflow.api.routes import (
     docs,
     evaluations,
     events,
+    experiment_pages,
+    experiments,
     pages,
     proposals,
     reports,
@@ -68,7 +70,15 @@ def create_app() -> FastAPI:
         return FileResponse(PLOTLY_JS, media_type="text/javascript")
 
     for router in (
-        runs.router, evaluations.router, proposals.router, review.router, reports.router, events.router, pages.router
+        runs.router,
+        evaluations.router,
+        proposals.router,
+        review.router,
+        reports.router,
+        events.router,
+        pages.router,
+        experiments.router,
+        experiment_pages.router,
     ):
         app.include_router(router)
     for router in (auth_routes.router, users.router, admin_pages.router, docs.router):

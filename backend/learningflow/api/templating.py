@@ -14,6 +14,7 @@ from learningflow.store.models import Role
 
 _markdown = MarkdownIt("commonmark", {"html": False})  # raw HTML in agent output is escaped
 
+
 def template_context(request: Request) -> dict:
     """Jinja context for every page: the signed-in user and the CSRF token for forms."""
     principal = getattr(request.state, "user", None)

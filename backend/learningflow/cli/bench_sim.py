@@ -105,8 +105,11 @@ def cost_gap(params: list[np.ndarray], sqp: MPCSolver, ipopt: MPCSolver) -> dict
         if a.success and b.success:
             gaps.append(100.0 * (a.cost - b.cost) / max(abs(b.cost), 1e-9))
     g = np.asarray(gaps) if gaps else np.zeros(1)
-    return {"sqp_cost_gap_pct_mean": float(g.mean()), "sqp_cost_gap_pct_max": float(g.max()),
-            "sqp_cost_gap_states": len(gaps)}
+    return {
+        "sqp_cost_gap_pct_mean": float(g.mean()),
+        "sqp_cost_gap_pct_max": float(g.max()),
+        "sqp_cost_gap_states": len(gaps),
+    }
 
 
 def _merge_stats(stats: list[MPCStats]) -> MPCStats:
@@ -127,8 +130,7 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
         Subject("overtaking_mpc", _ours("overtaking"), _multi),
         Subject("overtaking_highway", _ours("overtaking", low_level="highway"), _multi),
         Subject("merging_ipopt", _ours("merging", mpc={"solver": "ipopt"}), _multi),
-        Subject("overtaking_ipopt", _ours("overtaking", mpc={"solver": "ipopt"}),
-                _multi),
+        Subject("overtaking_ipopt", _ours("overtaking", mpc={"solver": "ipopt"}), _multi),
         Subject("stock_merge", _stock("merge-v0"), _discrete),
         Subject("stock_highway_fast", _stock("highway-fast-v0"), _discrete),
     ]
@@ -143,9 +145,13 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
             s.run(steps)
     recorder.solver.solve = recorder._solve  # unwrap
 
-    out: dict = {"rounds": rounds, "steps_per_round": steps, "cell": HIGH,
-                 "jit_sqp": bool(by["merging_mpc"].env.controller.solver.jit),
-                 "jit_ipopt": bool(by["merging_ipopt"].env.controller.solver.jit)}
+    out: dict = {
+        "rounds": rounds,
+        "steps_per_round": steps,
+        "cell": HIGH,
+        "jit_sqp": bool(by["merging_mpc"].env.controller.solver.jit),
+        "jit_ipopt": bool(by["merging_ipopt"].env.controller.solver.jit),
+    }
     for s in subjects:
         out[f"steps_per_s_{s.name}"] = round(s.rate, 2)
         out[f"cpu_steps_per_s_{s.name}"] = round(s.cpu_rate, 2)
@@ -153,22 +159,26 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
     # insensitive to other processes competing for the cores during the run).
     for suffix, rate in (("", lambda s: s.rate), ("_cpu", lambda s: s.cpu_rate)):
         for scen in ("merging", "overtaking"):
-            out[f"ratio_mpc_overhead_{scen}{suffix}"] = round(
-                rate(by[f"{scen}_mpc"]) / rate(by[f"{scen}_highway"]), 3)
-        out[f"ratio_mpc_overhead{suffix}"] = min(out[f"ratio_mpc_overhead_merging{suffix}"],
-                                                 out[f"ratio_mpc_overhead_overtaking{suffix}"])
-        out[f"ratio_vs_stock_merge{suffix}"] = round(
-            rate(by["merging_mpc"]) / rate(by["stock_merge"]), 3)
-    for solver, names in (("sqp", ("merging_mpc", "overtaking_mpc")),
-                          ("ipopt", ("merging_ipopt", "overtaking_ipopt"))):
+            out[f"ratio_mpc_overhead_{scen}{suffix}"] = round(rate(by[f"{scen}_mpc"]) / rate(by[f"{scen}_highway"]), 3)
+        out[f"ratio_mpc_overhead{suffix}"] = min(
+            out[f"ratio_mpc_overhead_merging{suffix}"], out[f"ratio_mpc_overhead_overtaking{suffix}"]
+        )
+        out[f"ratio_vs_stock_merge{suffix}"] = round(rate(by["merging_mpc"]) / rate(by["stock_merge"]), 3)
+    for solver, names in (("sqp", ("merging_mpc", "overtaking_mpc")), ("ipopt", ("merging_ipopt", "overtaking_ipopt"))):
         st = _merge_stats([by[n].env.controller.stats for n in names])
         for k, v in st.summary_ms().items():
             out[f"mpc_{solver}_{k}"] = round(v, 4) if k.endswith("ms") else v
         out[f"mpc_{solver}_solves"] = st.solves
         out[f"mpc_{solver}_fallbacks"] = st.fallbacks
-    gap = cost_gap(recorder.params, by["merging_mpc"].env.controller.solver,
-                   MPCSolver(by["merging_ipopt"].env.controller.config.model_copy(
-                       update={"dt": by["merging_mpc"].env.controller.config.dt})))
+    gap = cost_gap(
+        recorder.params,
+        by["merging_mpc"].env.controller.solver,
+        MPCSolver(
+            by["merging_ipopt"].env.controller.config.model_copy(
+                update={"dt": by["merging_mpc"].env.controller.config.dt}
+            )
+        ),
+    )
     out.update({k: round(v, 4) if isinstance(v, float) else v for k, v in gap.items()})
     out["default_solver"] = "sqp" if out["sqp_cost_gap_pct_max"] <= 1.0 else "ipopt"
     return out
@@ -178,8 +188,7 @@ def print_table(out: dict) -> None:
     from rich.console import Console
     from rich.table import Table
 
-    table = Table(title=f"bench sim ({out['cell']}, {out['rounds']} x {out['steps_per_round']} "
-                        "steps interleaved)")
+    table = Table(title=f"bench sim ({out['cell']}, {out['rounds']} x {out['steps_per_round']} steps interleaved)")
     table.add_column("metric")
     table.add_column("value", justify="right")
     for k, v in out.items():

@@ -1,7 +1,7 @@
 """The S/C/TO evaluation matrix: every scenario x density (motion random), deterministic policy.
 
-Each cell runs in its own process; episode i of cell k resets with seed EVAL_SEED_BASE + k*100000 + i
-far above every training seed (run seed + 1000 * stage < 2**31 + 10**6).
+Each cell runs in its own process; episode i of cell k resets with seed base + k*100000 + i, by default
+(base = EVAL_SEED_BASE) far above the training seeds of ordinary runs (run seed + 1000 * stage).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
 
 EVAL_SEED_BASE = 3_000_000_000
+CELL_SEED_STRIDE = 100_000  # seeds between the first episodes of two cells (so at most this many episodes per cell)
 
 
 @dataclass
@@ -55,10 +56,21 @@ class EvalMatrix:
         return sum(c.episodes for c in self.cells) / self.seconds if self.seconds else 0.0
 
 
-def cell_seed(scenario: str, density: str) -> int:
-    """First reset seed of a cell: fixed per (scenario, density), the same for every checkpoint."""
+def cell_seed(scenario: str, density: str, base: int = EVAL_SEED_BASE) -> int:
+    """First reset seed of a cell: fixed per (scenario, density, base), the same for every checkpoint."""
     k = list(SCENARIOS).index(scenario) * len(DENSITIES) + DENSITIES.index(density)
-    return EVAL_SEED_BASE + k * 100_000
+    return base + k * CELL_SEED_STRIDE
+
+
+def seed_ranges(scenarios: list[str], episodes: int, base: int = EVAL_SEED_BASE) -> list[tuple[str, str, int, int]]:
+    """(scenario, density, first seed, last seed) of every cell of a matrix over `scenarios`."""
+    return [
+        (s, d, first, first + episodes - 1)
+        for s in SCENARIOS
+        if s in scenarios
+        for d in DENSITIES
+        for first in [cell_seed(s, d, base)]
+    ]
 
 
 def evaluate_cell(
@@ -90,7 +102,12 @@ def evaluate_cell(
 
 
 def matrix_jobs(
-    checkpoint: Path, scenarios: list[str], densities: list[str] | None, episodes: int, env_config: dict | None = None
+    checkpoint: Path,
+    scenarios: list[str],
+    densities: list[str] | None,
+    episodes: int,
+    env_config: dict | None = None,
+    seed_base: int = EVAL_SEED_BASE,
 ) -> list[dict]:
     """The cells of a matrix as `evaluate_cell` keyword arguments (one task each, e.g. a Celery group)."""
     if episodes < 1:
@@ -105,7 +122,7 @@ def matrix_jobs(
             "scenario": s,
             "density": d,
             "episodes": episodes,
-            "seed": cell_seed(s, d),
+            "seed": cell_seed(s, d, seed_base),
             "env_config": env_config,
         }
         for s, d in jobs

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict
 
+from learningflow.sim.scenarios import SCENARIOS
+
 
 class MethodPreset(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -50,3 +52,30 @@ def get_preset(name: str) -> MethodPreset:
         return PRESETS[name]
     except KeyError:
         raise ValueError(f"unknown method {name!r}; valid methods: {', '.join(PRESETS)}") from None
+
+
+class GridPreset(BaseModel):
+    """One of the paper's tables as an experiment grid: which methods, learners and scenarios it compares."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    name: str
+    label: str
+    methods: tuple[str, ...]
+    algorithms: tuple[str, ...]
+    scenarios: tuple[str, ...] = tuple(SCENARIOS)
+
+
+GRID_PRESETS: dict[str, GridPreset] = {
+    g.name: g
+    for g in (
+        GridPreset(name="table1", label="Table I: the compared methods with PPO", methods=METHODS, algorithms=("ppo",)),
+        GridPreset(
+            name="table2",
+            label="Table II: DQN and SAC, each with and without LearningFlow",
+            methods=("vanilla", "learningflow"),
+            algorithms=("dqn", "sac"),
+        ),
+    )
+}
+BASELINE_METHOD = "vanilla"  # what every method of an experiment is compared against (paired by seed)

@@ -25,28 +25,36 @@ from learningflow.store.models import AgentCall, Checkpoint, Proposal, ProposalS
 
 
 def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
+    """Store a new run and queue its first planning round."""
     with session_scope() as session:
-        run = Run(
-            name=data.name or f"{data.scenario} run",
-            scenario=data.scenario,
-            agent_team=data.agent_team,
-            total_episodes=data.total_episodes,
-            stage_episodes=data.stage_episodes,
-            approval_mode=data.approval_mode,
-            seed=data.seed,
-            method=data.method,
-            algorithm=data.algorithm,
-            reward_candidates=data.reward_candidates,
-            rank_episodes=data.rank_episodes,
-            reward_interval=data.reward_interval,
-            eps_schedule=data.eps_schedule.model_dump(),
-            active_reward_code=default_reward_code(data.scenario),
-        )
-        session.add(run)
-        session.flush()
-        set_state(session, run, RunState.planning)
+        run = new_run(session, data)
     events.announce(run.id)
     dispatcher.plan(run.id)
+    return run
+
+
+def new_run(session: Session, data: RunCreate, experiment_id: int | None = None) -> Run:
+    """Add a run in the planning state to the caller's transaction (its planning round is the caller's to queue)."""
+    run = Run(
+        name=data.name or f"{data.scenario} run",
+        scenario=data.scenario,
+        agent_team=data.agent_team,
+        total_episodes=data.total_episodes,
+        stage_episodes=data.stage_episodes,
+        approval_mode=data.approval_mode,
+        seed=data.seed,
+        method=data.method,
+        algorithm=data.algorithm,
+        reward_candidates=data.reward_candidates,
+        rank_episodes=data.rank_episodes,
+        reward_interval=data.reward_interval,
+        eps_schedule=data.eps_schedule.model_dump(),
+        active_reward_code=default_reward_code(data.scenario),
+        experiment_id=experiment_id,
+    )
+    session.add(run)
+    session.flush()
+    set_state(session, run, RunState.planning)
     return run
 
 

@@ -10,6 +10,8 @@ from learningflow.schemas.requests import (
     Approve,
     CodeCheck,
     EvaluationRequest,
+    ExperimentAction,
+    ExperimentCreate,
     Reject,
     ReplayCreate,
     RunAction,
@@ -31,6 +33,10 @@ from learningflow.schemas.responses import (
     EpisodeView,
     EvaluationStarted,
     EvaluationView,
+    ExperimentControlResult,
+    ExperimentDetail,
+    ExperimentRunView,
+    ExperimentView,
     Health,
     IsoTime,
     Me,
@@ -54,6 +60,12 @@ from learningflow.schemas.responses import (
 REQUEST_MODELS = requests.REQUEST_MODELS
 
 __all__ = [
+    "ExperimentAction",
+    "ExperimentControlResult",
+    "ExperimentCreate",
+    "ExperimentDetail",
+    "ExperimentRunView",
+    "ExperimentView",
     "PASSWORD_MAX_LENGTH",
     "PASSWORD_MIN_LENGTH",
     "REQUEST_MODELS",

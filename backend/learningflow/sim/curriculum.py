@@ -53,9 +53,7 @@ class CurriculumCell(BaseModel):
         try:
             return cls(density=density, motion=motion or "normal")
         except ValueError as exc:
-            raise ValueError(
-                f"unknown curriculum cell {key!r}; valid cells: {', '.join(all_cell_keys())}"
-            ) from exc
+            raise ValueError(f"unknown curriculum cell {key!r}; valid cells: {', '.join(all_cell_keys())}") from exc
 
 
 def all_cells() -> list[CurriculumCell]:
@@ -95,14 +93,14 @@ _MOTION_WORDS = {
 def describe_curriculum_set(scenario: str) -> str:
     """The curriculum set in words, for the agents' prompts (density x motion mode)."""
     if scenario not in VEHICLE_COUNTS:
-        raise ValueError(f"unknown scenario {scenario!r}; valid scenarios: "
-                         f"{', '.join(VEHICLE_COUNTS)}")
+        raise ValueError(f"unknown scenario {scenario!r}; valid scenarios: {', '.join(VEHICLE_COUNTS)}")
     counts = VEHICLE_COUNTS[scenario]
     lines = [f"Traffic density (surrounding vehicles {_WHERE[scenario]}):"]
     lines += [f"- {d}: {counts[d]} vehicle(s)" for d in DENSITIES]
     lines.append("Motion mode (driving style of the surrounding vehicles):")
     lines += [f"- {m}: {_MOTION_WORDS[m]}" for m in MOTION_MODES]
-    lines.append("A cell is written 'density/motion', e.g. 'low/normal'; "
-                 f"{len(DENSITIES) * len(MOTION_MODES)} cells, easiest first: "
-                 + ", ".join(all_cell_keys()) + ".")
+    lines.append(
+        "A cell is written 'density/motion', e.g. 'low/normal'; "
+        f"{len(DENSITIES) * len(MOTION_MODES)} cells, easiest first: " + ", ".join(all_cell_keys()) + "."
+    )
     return "\n".join(lines)

@@ -21,8 +21,7 @@ class RewardState:
     distance_to_goal: float = field(metadata=_var("remaining distance to the target", "m"))
     progress: float = field(metadata=_var("distance gained towards the target this step", "m"))
     lane_index: int = field(metadata=_var("index of the ego lane, 0 = leftmost"))
-    on_target_lane: bool = field(
-        metadata=_var("ego is on the target lane (always true where any lane will do)"))
+    on_target_lane: bool = field(metadata=_var("ego is on the target lane (always true where any lane will do)"))
     lane_changed: bool = field(metadata=_var("ego changed lane during this step"))
     front_gap: float = field(metadata=_var("gap to the leading vehicle in the ego lane (inf if none)", "m"))
     rear_gap: float = field(metadata=_var("gap to the following vehicle in the ego lane (inf if none)", "m"))
@@ -37,19 +36,20 @@ class RewardState:
     density: str = field(metadata=_var("active curriculum traffic density: empty/low/medium/high"))
     motion: str = field(metadata=_var("active curriculum motion mode of surrounding vehicles"))
     lateral_offset: float = field(
-        default=0.0, metadata=_var("signed offset of ego from the centre of its current lane", "m"))
+        default=0.0, metadata=_var("signed offset of ego from the centre of its current lane", "m")
+    )
     acceleration: float = field(
-        default=0.0, metadata=_var("acceleration command applied at the end of this step", "m/s^2"))
-    steering: float = field(
-        default=0.0, metadata=_var("steering command applied at the end of this step", "rad"))
-    target_speed: float = field(
-        default=0.0, metadata=_var("reference speed chosen by the action this step", "m/s"))
+        default=0.0, metadata=_var("acceleration command applied at the end of this step", "m/s^2")
+    )
+    steering: float = field(default=0.0, metadata=_var("steering command applied at the end of this step", "rad"))
+    target_speed: float = field(default=0.0, metadata=_var("reference speed chosen by the action this step", "m/s"))
     waypoint_distance: float = field(
-        default=0.0, metadata=_var("distance from ego to the chosen waypoint along its path", "m"))
+        default=0.0, metadata=_var("distance from ego to the chosen waypoint along its path", "m")
+    )
     lane_change_requested: int = field(
-        default=0, metadata=_var("lane change asked by the action: -1 left, 0 keep, +1 right"))
-    mpc_fallbacks: int = field(
-        default=0, metadata=_var("MPC solves that failed this step (a safe brake was applied)"))
+        default=0, metadata=_var("lane change asked by the action: -1 left, 0 keep, +1 right")
+    )
+    mpc_fallbacks: int = field(default=0, metadata=_var("MPC solves that failed this step (a safe brake was applied)"))
 
     def as_dict(self) -> dict:
         return dataclasses.asdict(self)

@@ -75,9 +75,7 @@ def get_scenario(name: str) -> ScenarioSpec:
     try:
         return SCENARIOS[name]
     except KeyError:
-        raise ValueError(
-            f"unknown scenario {name!r}; valid scenarios: {', '.join(SCENARIOS)}"
-        ) from None
+        raise ValueError(f"unknown scenario {name!r}; valid scenarios: {', '.join(SCENARIOS)}") from None
 
 
 def scenario_description(name: str) -> str:
@@ -127,8 +125,7 @@ def record_states(scenario: str, n: int, seed: int) -> list[RewardState]:
         return 0.0, {}
 
     rng = np.random.default_rng(seed)
-    cells = [CurriculumCell(density=d, motion="random") for d in get_scenario(scenario)
-             .vehicle_counts]
+    cells = [CurriculumCell(density=d, motion="random") for d in get_scenario(scenario).vehicle_counts]
     env = make_env(scenario, reward_fn=capture)
     nvec = env.action_space.nvec
     episode = 0

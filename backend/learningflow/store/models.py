@@ -69,8 +69,19 @@ class DecisionAction(StrEnum):
     reject = "reject"
 
 
+class Experiment(SQLModel, table=True):
+    """A grid of ordinary runs (scenarios x methods x algorithms x seeds) with one budget, evaluated alike."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    name: str = Field(max_length=200)
+    created_by: str = Field(default="", max_length=100)
+    spec: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))  # schemas.ExperimentCreate
+    created_at: datetime = Field(default_factory=utcnow)
+
+
 class Run(SQLModel, table=True):
     id: int | None = Field(default=None, primary_key=True)
+    experiment_id: int | None = Field(default=None, foreign_key="experiment.id", index=True)
     name: str = Field(max_length=200)
     scenario: str = Field(max_length=50)
     method: str = Field(default="learningflow", max_length=50)

@@ -124,5 +124,32 @@
     return { count, ...Object.fromEntries(OUTCOMES.map((o) => [o, count ? (100 * tot[o]) / count : null])) };
   }
 
-  window.LFCharts = Object.freeze({ emptySeries, addEpisode, rolling, draw, overlay, xs, recentRates, WINDOW });
+  const PALETTE = ["#1565c0", "#2e7d32", "#c62828", "#6a1b9a", "#ef6c00", "#00838f", "#5d4037", "#ad1457"];
+
+  /** Experiment curves: per group the mean success % over seeds, with its interval as a shaded band. */
+  function bands(curves, id) {
+    if (!window.Plotly) return false;
+    const traces = [];
+    curves.forEach((c, k) => {
+      const color = PALETTE[k % PALETTE.length];
+      const name = `${c.label} · ${c.algorithm.toUpperCase()} · ${c.scenario}`;
+      const banded = c.episodes.map((x, i) => [x, c.low[i], c.high[i]]).filter((p) => p[1] !== null);
+      if (banded.length) {
+        traces.push({
+          x: banded.map((p) => p[0]).concat(banded.map((p) => p[0]).reverse()),
+          y: banded.map((p) => p[2]).concat(banded.map((p) => p[1]).reverse()),
+          fill: "toself", fillcolor: color + "22", line: { width: 0 }, hoverinfo: "skip",
+          showlegend: false, legendgroup: name, name: `${name} 95% band`,
+        });
+      }
+      traces.push({
+        x: c.episodes, y: c.mean, name, mode: "lines+markers", legendgroup: name,
+        line: { color }, marker: { size: 4 }, customdata: c.seeds, hovertemplate: "%{y:.1f}% (%{customdata} seeds)",
+      });
+    });
+    Plotly.react(id, traces, layout("Training success % per 100 episodes (mean over seeds, 95% band)", "%", { height: 360 }), CONFIG);
+    return true;
+  }
+
+  window.LFCharts = Object.freeze({ emptySeries, addEpisode, rolling, draw, overlay, bands, xs, recentRates, WINDOW });
 })();

@@ -27,9 +27,7 @@ def test_read_from_environment(monkeypatch):
     monkeypatch.setenv("LEARNINGFLOW_LLM_BASE_URL", "http://localhost:11434/v1/")
     monkeypatch.setenv("LEARNINGFLOW_LLM_MODEL", "llama3.1:8b")
     monkeypatch.setenv("LEARNINGFLOW_LLM_MAX_RETRIES", "7")
-    monkeypatch.setenv(
-        "LEARNINGFLOW_LLM_PRICES", '{"llama3.1:8b": {"prompt_per_1k": 0, "completion_per_1k": 0}}'
-    )
+    monkeypatch.setenv("LEARNINGFLOW_LLM_PRICES", '{"llama3.1:8b": {"prompt_per_1k": 0, "completion_per_1k": 0}}')
     settings = LLMSettings()
     assert settings.base_url == "http://localhost:11434/v1"
     assert settings.model == "llama3.1:8b" and settings.max_retries == 7

@@ -42,8 +42,7 @@ def _assert_no_secret(err: ProviderError, caplog: pytest.LogCaptureFixture, secr
 
 
 def test_happy_path_text_tokens_cost_and_request(openai_server, make_settings, api_key):
-    openai_server.enqueue(script.completion(script.REWARD_OK, prompt_tokens=1000,
-                                            completion_tokens=200))
+    openai_server.enqueue(script.completion(script.REWARD_OK, prompt_tokens=1000, completion_tokens=200))
     provider = OpenAICompatProvider(make_settings(temperature=0.7, max_tokens=256))
     assert isinstance(provider, ChatProvider) and provider.is_llm
 
@@ -89,8 +88,14 @@ def test_unknown_price_and_missing_usage_are_none(openai_server, make_settings):
 
 @pytest.mark.parametrize(
     "text",
-    [script.PLAIN_TEXT, script.NO_CODE_BLOCK, script.TWO_CODE_BLOCKS, script.WRONG_SIGNATURE,
-     script.CODE_THAT_RAISES, script.CURRICULUM_JSON],
+    [
+        script.PLAIN_TEXT,
+        script.NO_CODE_BLOCK,
+        script.TWO_CODE_BLOCKS,
+        script.WRONG_SIGNATURE,
+        script.CODE_THAT_RAISES,
+        script.CURRICULUM_JSON,
+    ],
 )
 def test_reply_text_passes_through_verbatim(openai_server, make_settings, text):
     openai_server.enqueue(script.completion(text))
@@ -122,9 +127,7 @@ def test_500_then_success(openai_server, make_settings):
     assert result.text == "ok" and result.attempts == 2
 
 
-def test_5xx_exhausted_raises_clear_error_without_key(
-    openai_server, make_settings, caplog, api_key
-):
+def test_5xx_exhausted_raises_clear_error_without_key(openai_server, make_settings, caplog, api_key):
     caplog.set_level(logging.DEBUG)
     openai_server.enqueue(*[script.error(503, "upstream overloaded")] * 3)
     provider = OpenAICompatProvider(make_settings(max_retries=2))
@@ -145,9 +148,7 @@ def test_5xx_exhausted_raises_clear_error_without_key(
     assert api_key not in repr(provider)
 
 
-def test_other_4xx_fails_immediately_and_scrubs_an_echoed_key(
-    openai_server, make_settings, caplog, api_key
-):
+def test_other_4xx_fails_immediately_and_scrubs_an_echoed_key(openai_server, make_settings, caplog, api_key):
     caplog.set_level(logging.DEBUG)
     openai_server.enqueue(script.error(401, f"Incorrect API key provided: {api_key}."))
     with pytest.raises(ProviderError) as info:
@@ -191,8 +192,12 @@ def test_connection_refused_is_retried_then_raises(api_key):
         sock.bind(("127.0.0.1", 0))
         port = sock.getsockname()[1]
     settings = LLMSettings(
-        base_url=f"http://127.0.0.1:{port}/v1", api_key_env="LF_TEST_LLM_KEY", max_retries=2,
-        backoff_initial_s=0.001, backoff_max_s=0.002, timeout_s=0.5,
+        base_url=f"http://127.0.0.1:{port}/v1",
+        api_key_env="LF_TEST_LLM_KEY",
+        max_retries=2,
+        backoff_initial_s=0.001,
+        backoff_max_s=0.002,
+        timeout_s=0.5,
     )
     with pytest.raises(ProviderError) as info:
         _call(OpenAICompatProvider(settings))
@@ -205,10 +210,8 @@ def test_connection_refused_is_retried_then_raises(api_key):
     [
         (script.malformed_json(), "body is not valid JSON"),
         (script.not_a_completion(), "not a chat completion.*choices"),
-        (script.Scripted(body="<html>bad gateway</html>", content_type="text/html"),
-         "body is not valid JSON.*<html>"),
-        (script.Scripted(body={"model": "m", "choices": [{"message": {"content": None}}]}),
-         "content is empty"),
+        (script.Scripted(body="<html>bad gateway</html>", content_type="text/html"), "body is not valid JSON.*<html>"),
+        (script.Scripted(body={"model": "m", "choices": [{"message": {"content": None}}]}), "content is empty"),
     ],
 )
 def test_malformed_body_is_a_clear_error(openai_server, make_settings, reply, expected):

@@ -20,8 +20,14 @@ from tests.support import openai_server as script
 
 MSG = [{"role": "user", "content": "next?"}]
 TRANSCRIPT = [
-    {"role": "curriculum_generation", "response": "c1", "prompt_tokens": 10,
-     "completion_tokens": 3, "model": "gpt-x", "prompt": "ignored extra field"},
+    {
+        "role": "curriculum_generation",
+        "response": "c1",
+        "prompt_tokens": 10,
+        "completion_tokens": 3,
+        "model": "gpt-x",
+        "prompt": "ignored extra field",
+    },
     {"role": "reward_generation", "response": "r1"},
     {"role": "curriculum_generation", "response": "c2"},
 ]
@@ -33,7 +39,10 @@ def test_replies_in_order_per_role_interleaving_freely():
     assert provider.complete(MSG, role="reward_generation").text == "r1"
     first = provider.complete(MSG, role="curriculum_generation")
     assert (first.text, first.model, first.prompt_tokens, first.completion_tokens) == (
-        "c1", "gpt-x", 10, 3,
+        "c1",
+        "gpt-x",
+        10,
+        3,
     )
     assert first.provider == "replay" and first.cost_usd == 0.0
     assert provider.complete(MSG, role="curriculum_generation").text == "c2"
@@ -94,9 +103,7 @@ def test_factory_needs_a_transcript_and_a_known_kind():
 
 
 def test_recording_over_http_replays_identically(openai_server, make_settings, tmp_path):
-    openai_server.enqueue(
-        script.completion("analysis text"), script.error(400, "bad"), script.completion("code")
-    )
+    openai_server.enqueue(script.completion("analysis text"), script.error(400, "bad"), script.completion("code"))
     recorder = RecordingProvider(OpenAICompatProvider(make_settings()))
     first = recorder.complete(MSG, role="reward_analysis")
     with pytest.raises(ProviderError):

@@ -69,7 +69,5 @@ def classify(exc: openai.OpenAIError, *, timeout_s: float, secret: str | None) -
         }.get(status, "")
         return AttemptFailure("client_error", detail + hint, False, status)
     if isinstance(exc, openai.APIResponseValidationError):
-        return AttemptFailure(
-            "malformed_response", "the response did not have the expected shape", False
-        )
+        return AttemptFailure("malformed_response", "the response did not have the expected shape", False)
     return AttemptFailure("client_error", scrub(f"{type(exc).__name__}: {exc}", secret), False)

@@ -105,7 +105,12 @@ class OpenAICompatProvider:
             )
             log.warning(
                 "LLM call for role %r to %s failed on attempt %d/%d: %s; retrying in %.2f s",
-                role, self.endpoint, attempt, attempts_allowed, failure.description, delay,
+                role,
+                self.endpoint,
+                attempt,
+                attempts_allowed,
+                failure.description,
+                delay,
             )
             time.sleep(delay)
         assert failure is not None
@@ -140,7 +145,10 @@ class OpenAICompatProvider:
             completion_tokens=completion_tokens,
             latency_ms=(time.perf_counter() - started) * 1000,
             cost_usd=cost_usd(
-                self.settings.prices, answered, prompt_tokens, completion_tokens,
+                self.settings.prices,
+                answered,
+                prompt_tokens,
+                completion_tokens,
                 fallback_model=self.model,
             ),
             finish_reason=completion.choices[0].finish_reason,

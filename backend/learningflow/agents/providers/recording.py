@@ -32,15 +32,17 @@ class RecordingProvider:
         except ProviderError as err:
             self._append({**entry, "error": err.message, "kind": err.kind})
             raise
-        self._append({
-            **entry,
-            "response": result.text,
-            "model": result.model,
-            "prompt_tokens": result.prompt_tokens,
-            "completion_tokens": result.completion_tokens,
-            "latency_ms": result.latency_ms,
-            "cost_usd": result.cost_usd,
-        })
+        self._append(
+            {
+                **entry,
+                "response": result.text,
+                "model": result.model,
+                "prompt_tokens": result.prompt_tokens,
+                "completion_tokens": result.completion_tokens,
+                "latency_ms": result.latency_ms,
+                "cost_usd": result.cost_usd,
+            }
+        )
         return result
 
     def _append(self, entry: dict[str, Any]) -> None:

@@ -99,7 +99,9 @@ class ReplayProvider:
         if entry.error is not None:
             raise ProviderError(
                 f"replayed call for role {role!r} failed as recorded: {entry.error}",
-                retryable=False, kind="replayed_error", attempts=1,
+                retryable=False,
+                kind="replayed_error",
+                attempts=1,
             )
         assert entry.response is not None
         return ChatResult(
@@ -117,14 +119,16 @@ class ReplayProvider:
             raise ProviderError(
                 f"replay transcript has no call for role {role!r}; it records "
                 f"{', '.join(sorted(self._by_role)) or 'no calls'}",
-                retryable=False, kind="replay_role",
+                retryable=False,
+                kind="replay_role",
             )
         queue = self._by_role[role]
         if not queue:
             raise ProviderError(
                 f"replay transcript exhausted for role {role!r}: all {self._used[role]} "
                 "recorded replies were already used",
-                retryable=False, kind="replay_exhausted",
+                retryable=False,
+                kind="replay_exhausted",
             )
         if self.strict_order:
             expected = self._sequence[0] if self._sequence else None
@@ -133,7 +137,8 @@ class ReplayProvider:
                 raise ProviderError(
                     f"replay out of order: call {position} of the transcript is for role "
                     f"{expected.role if expected else '(none)'!r}, but role {role!r} asked",
-                    retryable=False, kind="replay_role",
+                    retryable=False,
+                    kind="replay_role",
                 )
             self._sequence.popleft()
         self._used[role] += 1

@@ -30,9 +30,7 @@ class LLMSettings(BaseSettings):
     or keyword arguments. Unknown keys and unknown `LEARNINGFLOW_LLM_*` variables are errors.
     """
 
-    model_config = SettingsConfigDict(
-        env_prefix=ENV_PREFIX, extra="forbid", hide_input_in_errors=True, frozen=True
-    )
+    model_config = SettingsConfigDict(env_prefix=ENV_PREFIX, extra="forbid", hide_input_in_errors=True, frozen=True)
 
     base_url: str = "https://api.openai.com/v1"
     model: str = "gpt-4o-mini"
@@ -61,8 +59,7 @@ class LLMSettings(BaseSettings):
         if value is not None and not _ENV_NAME.match(value):
             # The value is not echoed: a key pasted here by mistake must not reach a log.
             raise ValueError(
-                "api_key_env must be the NAME of an environment variable (e.g. OPENAI_API_KEY), "
-                "not the key itself"
+                "api_key_env must be the NAME of an environment variable (e.g. OPENAI_API_KEY), not the key itself"
             )
         return value
 
@@ -70,14 +67,9 @@ class LLMSettings(BaseSettings):
     @classmethod
     def _no_unknown_env(cls, data: Any) -> Any:
         known = {ENV_PREFIX + name.upper() for name in cls.model_fields}
-        unknown = sorted(
-            k for k in os.environ if k.upper().startswith(ENV_PREFIX) and k.upper() not in known
-        )
+        unknown = sorted(k for k in os.environ if k.upper().startswith(ENV_PREFIX) and k.upper() not in known)
         if unknown:
-            raise ValueError(
-                f"unknown environment variable(s) {', '.join(unknown)}; "
-                f"known: {', '.join(sorted(known))}"
-            )
+            raise ValueError(f"unknown environment variable(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
         return data
 
     @model_validator(mode="after")

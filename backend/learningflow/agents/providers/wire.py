@@ -46,19 +46,14 @@ def parse_completion(body: str) -> tuple[WireCompletion, str]:
     except json.JSONDecodeError as exc:
         excerpt = " ".join(body[:80].split())
         raise MalformedResponse(
-            f"the body is not valid JSON ({exc.msg}, position {exc.pos}); "
-            f"it starts with {excerpt!r}"
+            f"the body is not valid JSON ({exc.msg}, position {exc.pos}); it starts with {excerpt!r}"
         ) from None
     try:
         completion = WireCompletion.model_validate(data)
     except ValidationError as exc:
-        where = "; ".join(
-            f"{'.'.join(str(p) for p in e['loc']) or 'body'}: {e['msg']}" for e in exc.errors()[:3]
-        )
+        where = "; ".join(f"{'.'.join(str(p) for p in e['loc']) or 'body'}: {e['msg']}" for e in exc.errors()[:3])
         raise MalformedResponse(f"the JSON is not a chat completion ({where})") from None
     text = completion.choices[0].message.content
     if text is None:
-        raise MalformedResponse(
-            "choices[0].message.content is empty (a refusal or a tool call instead of text)"
-        )
+        raise MalformedResponse("choices[0].message.content is empty (a refusal or a tool call instead of text)")
     return completion, text

@@ -28,8 +28,12 @@ router = APIRouter(include_in_schema=False)
 
 
 def _section(title: str, source: str, model: BaseModel | None, error: str = "", extra: dict | None = None) -> dict:
-    return {"title": title, "source": source, "rows": {**redact(model), **redact(extra or {})} if model else {},
-            "error": error}
+    return {
+        "title": title,
+        "source": source,
+        "rows": {**redact(model), **redact(extra or {})} if model else {},
+        "error": error,
+    }
 
 
 def load_llm_settings() -> tuple[LLMSettings | None, str]:
@@ -48,11 +52,20 @@ def settings_sections(
     """Every settings object the server runs with, redacted, one section each (the page shows them read-only)."""
     key_var = llm.api_key_env if llm else None
     return [
-        _section("Server", "LEARNINGFLOW_*, DATABASE_URL, REDIS_URL", server,
-                 extra={"database (effective)": server.resolved_database_url()}),
+        _section(
+            "Server",
+            "LEARNINGFLOW_*, DATABASE_URL, REDIS_URL",
+            server,
+            extra={"database (effective)": server.resolved_database_url()},
+        ),
         _section("Accounts and sessions", "LEARNINGFLOW_*", auth),
-        _section("LLM connection", "LEARNINGFLOW_LLM_*", llm, llm_error,
-                 extra={"api_key": os.environ.get(key_var) if key_var else None}),
+        _section(
+            "LLM connection",
+            "LEARNINGFLOW_LLM_*",
+            llm,
+            llm_error,
+            extra={"api_key": os.environ.get(key_var) if key_var else None},
+        ),
         _section("Stage leases", "LEARNINGFLOW_*", leases),
     ]
 

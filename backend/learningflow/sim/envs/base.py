@@ -58,17 +58,26 @@ class LearningFlowEnv(AbstractEnv):
     route_length: float  # m, scale of the destination row of the observation
     start_path: int
 
-    def __init__(self, config: dict | None = None, render_mode: str | None = None, *,
-                 cell: CurriculumCell | str | None = None, reward_fn: RewardFn | None = None):
+    def __init__(
+        self,
+        config: dict | None = None,
+        render_mode: str | None = None,
+        *,
+        cell: CurriculumCell | str | None = None,
+        reward_fn: RewardFn | None = None,
+    ):
         self.cfg: ScenarioConfig = validate_config(ScenarioConfig, config, self.CONFIG_DEFAULTS)
         self.cell = as_cell(cell)
         self.reward_fn = reward_fn or load_default_reward(self.SCENARIO)
-        self.controller = (MPCController(mpc_config_for(self.cfg))
-                           if self.cfg.low_level == "mpc" else None)
+        self.controller = MPCController(mpc_config_for(self.cfg)) if self.cfg.low_level == "mpc" else None
         self._episode_steps = 0
-        super().__init__(config={"simulation_frequency": self.cfg.simulation_frequency,
-                                 "policy_frequency": self.cfg.policy_frequency},
-                         render_mode=render_mode)
+        super().__init__(
+            config={
+                "simulation_frequency": self.cfg.simulation_frequency,
+                "policy_frequency": self.cfg.policy_frequency,
+            },
+            render_mode=render_mode,
+        )
 
     # ----- configuration -------------------------------------------------------------------
     @property
@@ -106,8 +115,13 @@ class LearningFlowEnv(AbstractEnv):
         self._make_vehicles()
         ego = self.vehicle
         assert isinstance(ego, EgoVehicle)
-        ego.configure(paths=self.paths, path_id=self.start_path, controller=self.controller,
-                      comfort_acc=self.cfg.comfort_acc, hold=self.cfg.mpc_substeps)
+        ego.configure(
+            paths=self.paths,
+            path_id=self.start_path,
+            controller=self.controller,
+            comfort_acc=self.cfg.comfort_acc,
+            hold=self.cfg.mpc_substeps,
+        )
         self._episode_steps = 0
         self._episode_fallbacks = 0
         self._prev_x = float(ego.position[0])
@@ -140,8 +154,9 @@ class LearningFlowEnv(AbstractEnv):
 
     def current_path(self) -> tuple[int, float]:
         """Path the ego is physically closest to, and its lateral offset from its centre."""
-        best = min(((abs(r), k, r) for k, p in self.paths.items()
-                    for r in [p.local_coordinates(self.vehicle.position)[1]]))
+        best = min(
+            ((abs(r), k, r) for k, p in self.paths.items() for r in [p.local_coordinates(self.vehicle.position)[1]])
+        )
         return best[1], float(best[2])
 
     # ----- step ------------------------------------------------------------------------------
@@ -196,8 +211,7 @@ class LearningFlowEnv(AbstractEnv):
     def _info(self, obs, action=None) -> dict:  # highway-env API; step() builds the info
         return {}
 
-    def _reward_state(self, action, collided: bool, success: bool, timeout: bool,
-                      fallbacks: int) -> RewardState:
+    def _reward_state(self, action, collided: bool, success: bool, timeout: bool, fallbacks: int) -> RewardState:
         ego, road = self.vehicle, self.road
         x = float(ego.position[0])
         path_id, lateral = self.current_path()
@@ -206,16 +220,14 @@ class LearningFlowEnv(AbstractEnv):
         front, rear = road.neighbour_vehicles(ego, ego.lane_index)
         front_gap, rear_gap = _gap(ego, front), _gap(rear, ego)
         others = [v for v in road.vehicles if v is not ego]
-        nearest = min((float(np.linalg.norm(v.position - ego.position)) for v in others),
-                      default=math.inf)
+        nearest = min((float(np.linalg.norm(v.position - ego.position)) for v in others), default=math.inf)
         speed = float(ego.speed)
         decision = ego.decision
         s_path, _ = self.paths[decision.path_id].local_coordinates(ego.position)
         state = RewardState(
             speed=speed,
             speed_limit=self.cfg.speed_limit,
-            heading_error=float((ego.heading - lane.heading_at(s_lane) + np.pi) % (2 * np.pi)
-                                - np.pi),
+            heading_error=float((ego.heading - lane.heading_at(s_lane) + np.pi) % (2 * np.pi) - np.pi),
             distance_to_goal=max(0.0, float(self.destination[0]) - x),
             progress=x - self._prev_x,
             lane_index=path_id,
@@ -223,8 +235,7 @@ class LearningFlowEnv(AbstractEnv):
             lane_changed=path_id != self._prev_path,
             front_gap=front_gap,
             rear_gap=rear_gap,
-            time_headway=front_gap / speed if speed > 0.1 and math.isfinite(front_gap)
-            else math.inf,
+            time_headway=front_gap / speed if speed > 0.1 and math.isfinite(front_gap) else math.inf,
             nearest_distance=nearest,
             n_vehicles=len(others),
             step=self._episode_steps - 1,
@@ -253,5 +264,4 @@ def _gap(rear, front) -> float:
     """Bumper-to-bumper distance from `rear` to `front` (inf when one is missing)."""
     if rear is None or front is None:
         return math.inf
-    return float(np.linalg.norm(front.position - rear.position)
-                 - (front.LENGTH + rear.LENGTH) / 2)
+    return float(np.linalg.norm(front.position - rear.position) - (front.LENGTH + rear.LENGTH) / 2)

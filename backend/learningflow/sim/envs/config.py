@@ -34,21 +34,20 @@ class ScenarioConfig(BaseModel):
     fast_road: bool = True  # faster Road/RoadNetwork/IDM subclasses, results same as stock
 
 
-def _merge_checked(cls: type[BaseModel], data: dict, defaults: BaseModel | None,
-                   where: str) -> dict:
+def _merge_checked(cls: type[BaseModel], data: dict, defaults: BaseModel | None, where: str) -> dict:
     """Check keys against `cls` (recursively) and lay nested dicts over nested defaults."""
     unknown = sorted(set(data) - set(cls.model_fields))
     if unknown:
-        raise ValueError(f"unknown config key(s) {', '.join(where + k for k in unknown)}; "
-                         f"valid keys{' of ' + where[:-1] if where else ''}: "
-                         f"{', '.join(cls.model_fields)}")
+        raise ValueError(
+            f"unknown config key(s) {', '.join(where + k for k in unknown)}; "
+            f"valid keys{' of ' + where[:-1] if where else ''}: "
+            f"{', '.join(cls.model_fields)}"
+        )
     out = dict(data)
     for name, value in data.items():
-        default = getattr(defaults, name, None) if defaults is not None else \
-            cls.model_fields[name].default
+        default = getattr(defaults, name, None) if defaults is not None else cls.model_fields[name].default
         if isinstance(value, dict) and isinstance(default, BaseModel):
-            out[name] = {**default.model_dump(),
-                         **_merge_checked(type(default), value, default, f"{where}{name}.")}
+            out[name] = {**default.model_dump(), **_merge_checked(type(default), value, default, f"{where}{name}.")}
     return out
 
 

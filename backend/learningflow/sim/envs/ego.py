@@ -30,8 +30,15 @@ class Decision:
 class EgoVehicle(ControlledVehicle):
     """highway-env vehicle driven by a `Decision` through the MPC (or highway-env's controller)."""
 
-    def configure(self, *, paths: dict[int, LanePath], path_id: int,
-                  controller: MPCController | None, comfort_acc: float, hold: int = 1) -> None:
+    def configure(
+        self,
+        *,
+        paths: dict[int, LanePath],
+        path_id: int,
+        controller: MPCController | None,
+        comfort_acc: float,
+        hold: int = 1,
+    ) -> None:
         """Attach the reference paths and the low-level controller (None = highway-env's).
 
         `hold`: sub-steps per MPC interval; the MPC re-solves every `hold` sub-steps (and on
@@ -69,15 +76,26 @@ class EgoVehicle(ControlledVehicle):
         if self.controller is None:
             # highway-env's own cascade of P controllers on the lane under the path at s0.
             lane_index = path.lane_index_at(max(s0, 0.0))
-            self.action = {"steering": float(np.clip(self.steering_control(lane_index),
-                                                     -self.MAX_STEERING_ANGLE,
-                                                     self.MAX_STEERING_ANGLE)),
-                           "acceleration": self.speed_control(d.v_ref)}
+            self.action = {
+                "steering": float(
+                    np.clip(self.steering_control(lane_index), -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+                ),
+                "acceleration": self.speed_control(d.v_ref),
+            }
             return
         cfg = self.controller.config
-        ref = lane_reference(path, s0=s0, r0=r0, speed=self.speed, heading=self.heading,
-                             v_ref=d.v_ref, waypoint_s=d.waypoint_s, horizon=cfg.horizon,
-                             dt=cfg.dt, comfort_acc=self.comfort_acc)
+        ref = lane_reference(
+            path,
+            s0=s0,
+            r0=r0,
+            speed=self.speed,
+            heading=self.heading,
+            v_ref=d.v_ref,
+            waypoint_s=d.waypoint_s,
+            horizon=cfg.horizon,
+            dt=cfg.dt,
+            comfort_acc=self.comfort_acc,
+        )
         state = np.array([self.position[0], self.position[1], self.heading, self.speed])
         cmd = self.controller.step(state, ref)
         self._since_solve = 1

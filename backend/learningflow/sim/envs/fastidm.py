@@ -29,16 +29,18 @@ class FastIDMVehicle(IDMVehicle):
         self.follow_road()  # lateral: MOBIL
         if self.enable_lane_change:
             self.change_lane_policy()
-        action["steering"] = clip(self.steering_control(self.target_lane_index),
-                                  -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
+        action["steering"] = clip(
+            self.steering_control(self.target_lane_index), -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE
+        )
         front_vehicle, rear_vehicle = self.road.neighbour_vehicles(self, self.lane_index)
         action["acceleration"] = self.acceleration(  # longitudinal: IDM
-            ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle)
+            ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle
+        )
         if self.lane_index != self.target_lane_index:  # changing lane: respect both lanes
-            front_vehicle, rear_vehicle = self.road.neighbour_vehicles(self,
-                                                                       self.target_lane_index)
+            front_vehicle, rear_vehicle = self.road.neighbour_vehicles(self, self.target_lane_index)
             target_idm_acceleration = self.acceleration(
-                ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle)
+                ego_vehicle=self, front_vehicle=front_vehicle, rear_vehicle=rear_vehicle
+            )
             action["acceleration"] = min(action["acceleration"], target_idm_acceleration)
         action["acceleration"] = clip(action["acceleration"], -self.ACC_MAX, self.ACC_MAX)
         Vehicle.act(self, action)  # skip ControlledVehicle.act(), as the stock class does
@@ -50,12 +52,10 @@ class FastIDMVehicle(IDMVehicle):
         lane_future_heading = target_lane.heading_at(lane_next_coords)
         # lateral position -> lateral speed -> heading reference -> heading rate -> steering
         lateral_speed_command = -self.KP_LATERAL * lane_coords[1]
-        heading_command = np.arcsin(clip(lateral_speed_command / utils.not_zero(self.speed),
-                                         -1, 1))
+        heading_command = np.arcsin(clip(lateral_speed_command / utils.not_zero(self.speed), -1, 1))
         heading_ref = lane_future_heading + clip(heading_command, -np.pi / 4, np.pi / 4)
         heading_rate_command = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
-        slip_angle = np.arcsin(clip(
-            self.LENGTH / 2 / utils.not_zero(self.speed) * heading_rate_command, -1, 1))
+        slip_angle = np.arcsin(clip(self.LENGTH / 2 / utils.not_zero(self.speed) * heading_rate_command, -1, 1))
         steering_angle = np.arctan(2 * np.tan(slip_angle))
         return float(clip(steering_angle, -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE))
 
@@ -65,10 +65,12 @@ class FastIDMVehicle(IDMVehicle):
         ego_target_speed = getattr(ego_vehicle, "target_speed", 0)
         if ego_vehicle.lane and ego_vehicle.lane.speed_limit is not None:
             ego_target_speed = clip(ego_target_speed, 0, ego_vehicle.lane.speed_limit)
-        acceleration = self.COMFORT_ACC_MAX * (1 - np.power(
-            max(ego_vehicle.speed, 0) / abs(utils.not_zero(ego_target_speed)), self.DELTA))
+        acceleration = self.COMFORT_ACC_MAX * (
+            1 - np.power(max(ego_vehicle.speed, 0) / abs(utils.not_zero(ego_target_speed)), self.DELTA)
+        )
         if front_vehicle:
             d = ego_vehicle.lane_distance_to(front_vehicle)
             acceleration -= self.COMFORT_ACC_MAX * np.power(
-                self.desired_gap(ego_vehicle, front_vehicle) / utils.not_zero(d), 2)
+                self.desired_gap(ego_vehicle, front_vehicle) / utils.not_zero(d), 2
+            )
         return acceleration

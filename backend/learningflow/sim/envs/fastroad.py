@@ -42,16 +42,24 @@ class FastRoadNetwork(RoadNetwork):
         """
         table = getattr(self, "_table", None)
         if table is None:
-            lanes = [((a, b, i), lane) for a, tos in self.graph.items()
-                     for b, ls in tos.items() for i, lane in enumerate(ls)]
+            lanes = [
+                ((a, b, i), lane) for a, tos in self.graph.items() for b, ls in tos.items() for i, lane in enumerate(ls)
+            ]
             bounds, other = [], []
             for k, (_, lane) in enumerate(lanes):
                 if type(lane) in (StraightLane, SineLane):
                     sine = type(lane) is SineLane
-                    bounds.append((k, *map(float, (*lane.start, *lane.direction,
-                                                   *lane.direction_lateral, lane.length,
-                                                   lane.heading)),
-                                   float(lane.amplitude) if sine else 0.0, not sine))
+                    bounds.append(
+                        (
+                            k,
+                            *map(
+                                float,
+                                (*lane.start, *lane.direction, *lane.direction_lateral, lane.length, lane.heading),
+                            ),
+                            float(lane.amplitude) if sine else 0.0,
+                            not sine,
+                        )
+                    )
                 else:
                     other.append(k)
             self._table = table = (lanes, bounds, other)
@@ -81,9 +89,9 @@ class FastRoadNetwork(RoadNetwork):
         # Only lanes whose lower bound reaches the best distance can be the stock argmin;
         # evaluate those exactly, in the stock order (np.argmin keeps the first minimum).
         candidates = sorted(k for bound, k in lower if bound <= best + MARGIN)
-        distances = [exact[k] if k in exact else lanes[k][1].distance_with_heading(position,
-                                                                                   heading)
-                     for k in candidates]
+        distances = [
+            exact[k] if k in exact else lanes[k][1].distance_with_heading(position, heading) for k in candidates
+        ]
         return lanes[candidates[int(np.argmin(distances))]][0]
 
 
@@ -122,7 +130,7 @@ class FastRoad(Road):
             oclose = odist <= half_diag[:, None] + odiag[None, :] + reach[:, None] + MARGIN
         for i in range(n):
             vehicle = vehicles[i]
-            for j in np.flatnonzero(close[i, i + 1:]) + i + 1:  # stock order over j > i
+            for j in np.flatnonzero(close[i, i + 1 :]) + i + 1:  # stock order over j > i
                 vehicle.handle_collisions(vehicles[j], dt)
             if objects:
                 for j in np.flatnonzero(oclose[i]):
@@ -146,9 +154,11 @@ class FastRoad(Road):
                 d = pos - lane.start
                 s = d[:, 0] * lane.direction[0] + d[:, 1] * lane.direction[1]
                 r = d[:, 0] * lane.direction_lateral[0] + d[:, 1] * lane.direction_lateral[1]
-                ok = ((np.abs(r) <= lane.width / 2 + 1 + MARGIN)
-                      & (s >= -lane.VEHICLE_LENGTH - MARGIN)
-                      & (s < lane.length + lane.VEHICLE_LENGTH + MARGIN))
+                ok = (
+                    (np.abs(r) <= lane.width / 2 + 1 + MARGIN)
+                    & (s >= -lane.VEHICLE_LENGTH - MARGIN)
+                    & (s < lane.length + lane.VEHICLE_LENGTH + MARGIN)
+                )
                 found = np.flatnonzero(ok)
             else:
                 found = np.arange(len(everyone))

@@ -37,9 +37,13 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
         MergeEnv._make_road(self)
         if self.cfg.fast_road:  # same network and obstacle, pruned queries
             stock = self.road
-            self.road = FastRoad(network=stock.network, road_objects=stock.objects,
-                                 np_random=stock.np_random, record_history=stock.record_history,
-                                 neighbour_vehicles_connected_lanes=False)
+            self.road = FastRoad(
+                network=stock.network,
+                road_objects=stock.objects,
+                np_random=stock.np_random,
+                record_history=stock.record_history,
+                neighbour_vehicles_connected_lanes=False,
+            )
             for obj in self.road.objects:
                 obj.road = self.road
         net = self.road.network
@@ -47,8 +51,10 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
             for lane_list in lanes.values():
                 for lane in lane_list:
                     lane.speed_limit = self.cfg.speed_limit
-        self.paths = {i: LanePath([net.get_lane((a, b, i)) for a, b in MAIN_ROUTE],
-                                  [(a, b, i) for a, b in MAIN_ROUTE]) for i in (0, 1)}
+        self.paths = {
+            i: LanePath([net.get_lane((a, b, i)) for a, b in MAIN_ROUTE], [(a, b, i) for a, b in MAIN_ROUTE])
+            for i in (0, 1)
+        }
         self.paths[RAMP_PATH] = LanePath([net.get_lane(ix) for ix in RAMP_ROUTE], RAMP_ROUTE)
         y = float(self.paths[self.TARGET_PATH].position(self.GOAL_X, 0.0)[1])
         self.destination = (self.GOAL_X, y, 0.0)
@@ -59,8 +65,13 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
         rng, road = self.np_random, self.road
         ramp = road.network.get_lane(RAMP_ROUTE[0])
         s = float(rng.uniform(*self.EGO_START_S))
-        ego = EgoVehicle(road, ramp.position(s, 0.0), ramp.heading_at(s),
-                         float(rng.uniform(*self.EGO_START_SPEED)), target_lane_index=RAMP_ROUTE[0])
+        ego = EgoVehicle(
+            road,
+            ramp.position(s, 0.0),
+            ramp.heading_at(s),
+            float(rng.uniform(*self.EGO_START_SPEED)),
+            target_lane_index=RAMP_ROUTE[0],
+        )
         road.vehicles.append(ego)
         self.vehicle = ego
         n = self.vehicle_count
@@ -72,8 +83,14 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
                 speed = float(rng.uniform(*self.TRAFFIC_SPEED)) * self.cfg.speed_limit
                 lane_index = path.lane_index_at(x)
                 lane = road.network.get_lane(lane_index)
-                v = spawn(road, lane, x - path.starts[path.lane_indices.index(lane_index)],
-                          speed, style_for(self.cell, rng), self.traffic_class)
+                v = spawn(
+                    road,
+                    lane,
+                    x - path.starts[path.lane_indices.index(lane_index)],
+                    speed,
+                    style_for(self.cell, rng),
+                    self.traffic_class,
+                )
                 v.plan_route_to("d")
 
     def lane_change_allowed(self, from_path: int, to_path: int) -> bool:

@@ -25,19 +25,20 @@ class PaperObservation(ObservationType):
     """(N_obs + 1, 5) float32 matrix described in the module docstring."""
 
     def space(self) -> spaces.Box:
-        return spaces.Box(-CLIP, CLIP, shape=(self.env.cfg.n_obs + 1, N_FEATURES),
-                          dtype=np.float32)
+        return spaces.Box(-CLIP, CLIP, shape=(self.env.cfg.n_obs + 1, N_FEATURES), dtype=np.float32)
 
     def observe(self) -> np.ndarray:
         env, cfg = self.env, self.env.cfg
         ego = env.vehicle
         obs = np.zeros((cfg.n_obs + 1, N_FEATURES), dtype=np.float64)
         dest = env.destination  # (x, y, psi)
-        obs[0] = ((dest[0] - ego.position[0]) / env.route_length,
-                  (dest[1] - ego.position[1]) / LATERAL_SCALE,
-                  ego.speed / cfg.speed_limit,
-                  wrap(dest[2] - ego.heading) / np.pi,
-                  1.0)
+        obs[0] = (
+            (dest[0] - ego.position[0]) / env.route_length,
+            (dest[1] - ego.position[1]) / LATERAL_SCALE,
+            ego.speed / cfg.speed_limit,
+            wrap(dest[2] - ego.heading) / np.pi,
+            1.0,
+        )
         others = [v for v in env.road.vehicles if v is not ego]
         if others:
             pos = np.array([v.position for v in others])
@@ -48,7 +49,7 @@ class PaperObservation(ObservationType):
             if near.size:
                 speed = np.array([others[i].speed for i in near])
                 heading = np.array([others[i].heading for i in near])
-                rows = obs[1:1 + near.size]
+                rows = obs[1 : 1 + near.size]
                 rows[:, 0] = rel[near, 0] / cfg.perception_distance
                 rows[:, 1] = rel[near, 1] / LATERAL_SCALE
                 rows[:, 2] = (speed - ego.speed) / cfg.speed_limit

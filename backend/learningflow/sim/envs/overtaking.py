@@ -31,13 +31,10 @@ class OvertakingEnv(LearningFlowEnv):
     MIN_GAP = 25.0  # m, between consecutive vehicles of one lane (centre to centre)
 
     def _make_road(self) -> None:
-        net = RoadNetwork.straight_road_network(self.LANES, length=self.ROAD_LENGTH,
-                                                speed_limit=self.cfg.speed_limit)
+        net = RoadNetwork.straight_road_network(self.LANES, length=self.ROAD_LENGTH, speed_limit=self.cfg.speed_limit)
         road_cls = FastRoad if self.cfg.fast_road else Road
-        self.road = road_cls(network=net, np_random=self.np_random,
-                             record_history=self.config["show_trajectories"])
-        self.paths = {i: LanePath([net.get_lane(("0", "1", i))], [("0", "1", i)])
-                      for i in range(self.LANES)}
+        self.road = road_cls(network=net, np_random=self.np_random, record_history=self.config["show_trajectories"])
+        self.paths = {i: LanePath([net.get_lane(("0", "1", i))], [("0", "1", i)]) for i in range(self.LANES)}
         y = float(self.paths[self.EGO_LANE].position(self.GOAL_X, 0.0)[1])
         self.destination = (self.GOAL_X, y, 0.0)
         self.route_length = self.GOAL_X
@@ -47,9 +44,13 @@ class OvertakingEnv(LearningFlowEnv):
         rng, road = self.np_random, self.road
         lane = road.network.get_lane(("0", "1", self.EGO_LANE))
         x0 = float(rng.uniform(*self.EGO_START_X))
-        ego = EgoVehicle(road, lane.position(x0, 0.0), lane.heading_at(x0),
-                         float(rng.uniform(*self.EGO_START_SPEED)),
-                         target_lane_index=("0", "1", self.EGO_LANE))
+        ego = EgoVehicle(
+            road,
+            lane.position(x0, 0.0),
+            lane.heading_at(x0),
+            float(rng.uniform(*self.EGO_START_SPEED)),
+            target_lane_index=("0", "1", self.EGO_LANE),
+        )
         road.vehicles.append(ego)
         self.vehicle = ego
         n = self.vehicle_count
@@ -60,5 +61,11 @@ class OvertakingEnv(LearningFlowEnv):
             count = lanes.count(lane_id)
             for x in sample_positions(rng, count, lo, hi, self.MIN_GAP):
                 speed = float(rng.uniform(*self.TRAFFIC_SPEED)) * self.cfg.speed_limit
-                spawn(road, road.network.get_lane(("0", "1", lane_id)), float(x), speed,
-                      style_for(self.cell, rng), self.traffic_class)
+                spawn(
+                    road,
+                    road.network.get_lane(("0", "1", lane_id)),
+                    float(x),
+                    speed,
+                    style_for(self.cell, rng),
+                    self.traffic_class,
+                )

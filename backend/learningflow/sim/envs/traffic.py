@@ -12,8 +12,7 @@ from learningflow.sim.curriculum import DRIVING_STYLES, MOTION_MODES, Curriculum
 STYLES: tuple[str, ...] = tuple(m for m in MOTION_MODES if m != "random")
 
 
-def sample_positions(rng: np.random.Generator, n: int, lo: float, hi: float,
-                     min_gap: float) -> np.ndarray:
+def sample_positions(rng: np.random.Generator, n: int, lo: float, hi: float, min_gap: float) -> np.ndarray:
     """n sorted positions in [lo, hi], consecutive ones at least `min_gap` apart.
 
     Uniform over the legal configurations: draw n points in [lo, hi - (n-1) gap], sort, then
@@ -42,8 +41,9 @@ def apply_style(vehicle: IDMVehicle, style: str) -> None:
     vehicle.style = style
 
 
-def spawn(road: Road, lane: AbstractLane, s: float, speed: float, style: str,
-          cls: type[IDMVehicle] = IDMVehicle) -> IDMVehicle:
+def spawn(
+    road: Road, lane: AbstractLane, s: float, speed: float, style: str, cls: type[IDMVehicle] = IDMVehicle
+) -> IDMVehicle:
     """An IDM vehicle (of class `cls`) on `lane` at arc length s, cruising at `speed`."""
     v = cls(road, lane.position(s, 0.0), lane.heading_at(s), speed, target_speed=speed)
     apply_style(v, style)

@@ -6,6 +6,16 @@ from learningflow.sim.mpc.model import bicycle_step, bicycle_step_np
 from learningflow.sim.mpc.solvers import MPCSolver, compiler_available, get_solver
 
 __all__ = [
-    "SOLVERS", "MPCBounds", "MPCCommand", "MPCConfig", "MPCController", "MPCSolver", "MPCStats",
-    "MPCWeights", "bicycle_step", "bicycle_step_np", "compiler_available", "get_solver",
+    "SOLVERS",
+    "MPCBounds",
+    "MPCCommand",
+    "MPCConfig",
+    "MPCController",
+    "MPCSolver",
+    "MPCStats",
+    "MPCWeights",
+    "bicycle_step",
+    "bicycle_step_np",
+    "compiler_available",
+    "get_solver",
 ]

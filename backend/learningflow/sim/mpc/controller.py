@@ -35,9 +35,13 @@ class MPCStats:
         out = {"fallback_rate": self.fallback_rate}
         for prefix, samples in (("", self.solve_seconds), ("cpu_", self.solve_cpu_seconds)):
             t = np.asarray(samples) * 1e3 if samples else np.zeros(1)
-            out.update({f"{prefix}mean_ms": float(t.mean()),
-                        f"{prefix}p50_ms": float(np.percentile(t, 50)),
-                        f"{prefix}p99_ms": float(np.percentile(t, 99))})
+            out.update(
+                {
+                    f"{prefix}mean_ms": float(t.mean()),
+                    f"{prefix}p50_ms": float(np.percentile(t, 50)),
+                    f"{prefix}p99_ms": float(np.percentile(t, 99)),
+                }
+            )
         return out
 
 
@@ -74,8 +78,7 @@ class MPCController:
         """Solve once and return the first control of the plan (or the safe command)."""
         reference = np.asarray(reference, dtype=float)
         if reference.shape != (self.horizon, N_REF):
-            raise ValueError(f"reference must have shape ({self.horizon}, {N_REF}), "
-                             f"got {reference.shape}")
+            raise ValueError(f"reference must have shape ({self.horizon}, {N_REF}), got {reference.shape}")
         res = self.solver.solve(pack_params(state, self.u_prev, reference), self._w0)
         self.stats.solves += 1
         self.stats.solve_seconds.append(res.seconds)
@@ -109,7 +112,5 @@ class MPCController:
         steer = 0.5 * float(reference[0, 2] - state[2])
         # Stay inside the rate bounds around the last control, then inside the box bounds.
         acc = np.clip(acc, self.u_prev[0] - b.jerk_max * dt, self.u_prev[0] + b.jerk_max * dt)
-        steer = np.clip(steer, self.u_prev[1] - b.steer_rate_max * dt,
-                        self.u_prev[1] + b.steer_rate_max * dt)
-        return np.array([np.clip(acc, b.acc_min, b.acc_max),
-                         np.clip(steer, -b.steer_max, b.steer_max)])
+        steer = np.clip(steer, self.u_prev[1] - b.steer_rate_max * dt, self.u_prev[1] + b.steer_rate_max * dt)
+        return np.array([np.clip(acc, b.acc_min, b.acc_max), np.clip(steer, -b.steer_max, b.steer_max)])

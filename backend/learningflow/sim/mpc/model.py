@@ -27,9 +27,7 @@ def bicycle_step(state, control, dt: float, length: float = VEHICLE_LENGTH):
     )
 
 
-def bicycle_step_np(
-    state: np.ndarray, control: np.ndarray, dt: float, length: float = VEHICLE_LENGTH
-) -> np.ndarray:
+def bicycle_step_np(state: np.ndarray, control: np.ndarray, dt: float, length: float = VEHICLE_LENGTH) -> np.ndarray:
     """The same step in numpy, for tests and rollouts outside CasADi."""
     x, y, psi, v = state
     a, delta = control

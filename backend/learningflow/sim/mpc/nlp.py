@@ -44,8 +44,7 @@ def n_params(horizon: int) -> int:
 
 def pack_params(state: np.ndarray, u_prev: np.ndarray, reference: np.ndarray) -> np.ndarray:
     """Parameter vector in the NLP's order: state, previous control, reference rows."""
-    return np.concatenate([np.asarray(state, float), np.asarray(u_prev, float),
-                           np.asarray(reference, float).ravel()])
+    return np.concatenate([np.asarray(state, float), np.asarray(u_prev, float), np.asarray(reference, float).ravel()])
 
 
 def build_problem(cfg: MPCConfig) -> NLPProblem:
@@ -53,14 +52,14 @@ def build_problem(cfg: MPCConfig) -> NLPProblem:
     n, dt, wt, b = cfg.horizon, cfg.dt, cfg.weights, cfg.bounds
     w = ca.SX.sym("u", N_CONTROLS * n)
     p = ca.SX.sym("p", n_params(n))
-    x0, u_prev = p[0:N_STATES], p[N_STATES:N_STATES + N_CONTROLS]
-    ref = ca.reshape(p[N_STATES + N_CONTROLS:], N_REF, n)  # column k = reference at step k+1
+    x0, u_prev = p[0:N_STATES], p[N_STATES : N_STATES + N_CONTROLS]
+    ref = ca.reshape(p[N_STATES + N_CONTROLS :], N_REF, n)  # column k = reference at step k+1
 
     sq = {k: float(np.sqrt(v)) for k, v in wt.model_dump().items()}
     residuals, rate_a, rate_d, speeds = [], [], [], []
     state, last = x0, u_prev
     for k in range(n):
-        u = w[N_CONTROLS * k:N_CONTROLS * (k + 1)]
+        u = w[N_CONTROLS * k : N_CONTROLS * (k + 1)]
         state = bicycle_step(state, u, dt)  # single shooting: state k+1 is a function of u_0..u_k
         r = ref[:, k]
         residuals += [
@@ -86,12 +85,9 @@ def build_problem(cfg: MPCConfig) -> NLPProblem:
     # Rate bounds: |a_k - a_{k-1}| <= jerk_max dt and |delta_k - delta_{k-1}| <= steer_rate dt,
     # with u_{-1} the control applied last (a parameter), so the first move is limited too.
     # Speed bounds on every predicted state: speed_min <= v_k <= speed_max (no reversing).
-    lbg = np.concatenate([np.full(n, -b.jerk_max * dt), np.full(n, -b.steer_rate_max * dt),
-                          np.full(n, b.speed_min)])
-    ubg = np.concatenate([np.full(n, b.jerk_max * dt), np.full(n, b.steer_rate_max * dt),
-                          np.full(n, b.speed_max)])
-    return NLPProblem(w=w, p=p, f=ca.sumsqr(res), g=g, residuals=res,
-                      lbw=lbw, ubw=ubw, lbg=lbg, ubg=ubg)
+    lbg = np.concatenate([np.full(n, -b.jerk_max * dt), np.full(n, -b.steer_rate_max * dt), np.full(n, b.speed_min)])
+    ubg = np.concatenate([np.full(n, b.jerk_max * dt), np.full(n, b.steer_rate_max * dt), np.full(n, b.speed_max)])
+    return NLPProblem(w=w, p=p, f=ca.sumsqr(res), g=g, residuals=res, lbw=lbw, ubw=ubw, lbg=lbg, ubg=ubg)
 
 
 def gauss_newton_hessian(prob: NLPProblem) -> ca.Function:
@@ -100,5 +96,10 @@ def gauss_newton_hessian(prob: NLPProblem) -> ca.Function:
     lam_g = ca.SX.sym("lam_g", prob.g.numel())
     jac = ca.jacobian(prob.residuals, prob.w)
     hess = lam_f * 2 * ca.mtimes(jac.T, jac)
-    return ca.Function("nlp_hess_l", [prob.w, prob.p, lam_f, lam_g], [ca.densify(hess)],
-                       ["x", "p", "lam_f", "lam_g"], ["hess_gamma_x_x"])
+    return ca.Function(
+        "nlp_hess_l",
+        [prob.w, prob.p, lam_f, lam_g],
+        [ca.densify(hess)],
+        ["x", "p", "lam_f", "lam_g"],
+        ["hess_gamma_x_x"],
+    )

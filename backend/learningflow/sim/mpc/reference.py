@@ -46,7 +46,7 @@ def lane_reference(
     # Speed moves towards v_ref by at most comfort_acc * dt per step (no jump in position).
     v0, step = max(float(speed), 0.0), comfort_acc * dt
     k = np.arange(1, horizon + 1)
-    v = (np.minimum(v0 + step * k, v_ref) if v_ref >= v0 else np.maximum(v0 - step * k, v_ref))
+    v = np.minimum(v0 + step * k, v_ref) if v_ref >= v0 else np.maximum(v0 - step * k, v_ref)
     s = float(s0) + np.cumsum(v) * dt
     # m, lateral blend length: up to the waypoint, never shorter than min_blend (no kink).
     dist = max(float(waypoint_s) - float(s0), min_blend)

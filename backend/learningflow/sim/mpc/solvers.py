@@ -49,8 +49,7 @@ def _jit_options(directory: str) -> dict:
         "compiler": "shell",
         "jit_name": "mpc",
         "jit_temp_suffix": True,
-        "jit_options": {"compiler": compiler, "flags": ["-O1"], "directory": directory,
-                        "verbose": False},
+        "jit_options": {"compiler": compiler, "flags": ["-O1"], "directory": directory, "verbose": False},
     }
 
 
@@ -84,8 +83,7 @@ def _sqp_options(cfg: MPCConfig, prob: NLPProblem) -> dict:
         "print_status": False,
         "error_on_fail": False,
         "qpsol": "qrqp",
-        "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False,
-                          "error_on_fail": False},
+        "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
         "hess_lag": gauss_newton_hessian(prob),
         "max_iter": cfg.max_iter,
         "tol_pr": 1e-6,
@@ -113,8 +111,7 @@ class MPCSolver:
             directory = tempfile.mkdtemp(prefix="lf-casadi-jit-")
             try:
                 with contextlib.chdir(directory):
-                    self._nlpsol = ca.nlpsol("mpc", plugin, nlp,
-                                             {**opts, **_jit_options(directory + "/")})
+                    self._nlpsol = ca.nlpsol("mpc", plugin, nlp, {**opts, **_jit_options(directory + "/")})
             except RuntimeError:  # compiler present but unusable: silently interpret instead
                 self.jit = False
         if not self.jit:
@@ -135,15 +132,15 @@ class MPCSolver:
             try:
                 sol = self._nlpsol(**kwargs)
             except RuntimeError as exc:  # evaluation errors surface as exceptions in CasADi
-                return SolveResult(np.asarray(w0, float), float("inf"), False, 0,
-                                   time.perf_counter() - t0, f"exception: {exc}")
+                return SolveResult(
+                    np.asarray(w0, float), float("inf"), False, 0, time.perf_counter() - t0, f"exception: {exc}"
+                )
             seconds, cpu = time.perf_counter() - t0, time.thread_time() - c0
             stats = self._nlpsol.stats()
         w = np.asarray(sol["x"]).ravel()
         cost = float(sol["f"])
         status = str(stats.get("return_status", ""))
-        ok = bool(stats.get("success", False)) or (
-            status in _STATIONARY and self._feasible(w, params))
+        ok = bool(stats.get("success", False)) or (status in _STATIONARY and self._feasible(w, params))
         ok = ok and bool(np.all(np.isfinite(w)))
         if ok and self.cfg.solver == "ipopt":
             self._lam_x = np.asarray(sol["lam_x"]).ravel()
@@ -154,8 +151,12 @@ class MPCSolver:
         """Constraints and bounds hold at w (used when the SQP stops on a vanishing step)."""
         prob = self.problem
         g = np.asarray(self._g(w, params)).ravel()
-        return bool(np.all(g >= prob.lbg - tol) and np.all(g <= prob.ubg + tol)
-                    and np.all(w >= prob.lbw - tol) and np.all(w <= prob.ubw + tol))
+        return bool(
+            np.all(g >= prob.lbg - tol)
+            and np.all(g <= prob.ubg + tol)
+            and np.all(w >= prob.lbw - tol)
+            and np.all(w <= prob.ubw + tol)
+        )
 
 
 _PER_THREAD = threading.local()

@@ -1,0 +1,242 @@
+"""`learningflow experiment`: start a grid of runs on this deployment's database and broker (or on worker
+processes of its own with `--local N`), follow it with a progress bar, show its table, export its report."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import time
+from enum import StrEnum
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+
+from learningflow.cli.experiment_view import SEEDS_HELP, parse_seeds, print_experiment
+from learningflow.rl.schedule import REWARD_INTERVAL, STAGE_EPISODES
+
+app = typer.Typer(
+    help="Experiments: the paper's tables over seeds (scenarios x methods x learners x seeds).", no_args_is_help=True
+)
+console = Console()
+SETTLED = ("done", "stopped")
+
+
+class Preset(StrEnum):
+    table1 = "table1"
+    table2 = "table2"
+
+
+class Format(StrEnum):
+    html = "html"
+    md = "md"
+    json = "json"
+    pdf = "pdf"
+
+
+def _names(text: str | None) -> list[str] | None:
+    return [w.strip() for w in text.split(",") if w.strip()] if text else None
+
+
+def spec_from_options(**options) -> dict:
+    """The ExperimentCreate body from CLI options: lists from comma text, seeds from a count or list, and
+    only what was given (the rest takes the preset's or the defaults)."""
+    body = {k: v for k, v in options.items() if v is not None}
+    for key in ("scenarios", "methods", "algorithms"):
+        if key in body:
+            body[key] = _names(body[key])
+    if "seeds" in body:
+        body["seeds"] = parse_seeds(body["seeds"])
+    if "preset" in body:
+        body["preset"] = str(body["preset"])
+    return body
+
+
+def workers(count: int) -> list[subprocess.Popen]:
+    """`count` Celery worker processes on this machine's broker, sharing its cores (environments per run)."""
+    from learningflow.cli.embedded import worker_command
+    from learningflow.rl.envs import default_n_envs
+
+    env = {**os.environ, "LEARNINGFLOW_N_ENVS": str(max(1, default_n_envs() // count))}
+    logs = Path(os.environ.get("LEARNINGFLOW_DATA_DIR", ".var")) / "logs"
+    logs.mkdir(parents=True, exist_ok=True)
+    return [
+        subprocess.Popen(
+            worker_command(1), env=env, stdout=open(logs / f"experiment-worker{i}.log", "a"), stderr=subprocess.STDOUT
+        )
+        for i in range(count)
+    ]
+
+
+def _data(experiment_id: int) -> dict:
+    from learningflow.reports.experiment import experiment_data
+    from learningflow.store.db import session_scope
+
+    with session_scope() as session:
+        return experiment_data(session, experiment_id)
+
+
+def follow(experiment_id: int, poll_s: float = 2.0) -> dict:
+    """A progress bar over every run's episodes and evaluations until the experiment is done or stopped."""
+    data = _data(experiment_id)
+    spec = data["experiment"]["spec"]
+    total = len(data["runs"]) * (spec["total_episodes"] + 1)  # + 1: its evaluation
+    columns = (
+        TextColumn("[bold]experiment {task.fields[id]}[/] {task.fields[status]}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[runs]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console) as progress:
+        task = progress.add_task("", total=total, id=experiment_id, status="", runs="")
+        while True:
+            e = data["experiment"]
+            done = sum(r["episodes_done"] + r["evaluated"] for r in data["runs"])
+            runs_text = f"runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
+            progress.update(task, completed=done, status=e["status"], runs=runs_text)
+            if e["status"] in SETTLED or e["status"] in ("paused", "awaiting review"):
+                return data
+            time.sleep(poll_s)
+            data = _data(experiment_id)
+
+
+@app.command()
+def start(
+    preset: Annotated[
+        Preset | None,
+        typer.Option(help="table1: the five methods with PPO; table2: DQN and SAC with and without LearningFlow."),
+    ] = None,
+    seeds: Annotated[str, typer.Option(help=SEEDS_HELP)] = "3",
+    episodes: Annotated[int | None, typer.Option("--episodes", "-n", help="Training episodes per run.")] = None,
+    stage_episodes: Annotated[int, typer.Option(help="Episodes per stage (N_C).")] = STAGE_EPISODES,
+    reward_interval: Annotated[int, typer.Option(help="Episodes between reward revisions (N_R).")] = REWARD_INTERVAL,
+    scenarios: Annotated[str | None, typer.Option(help="Comma list (default: the preset's, or both).")] = None,
+    methods: Annotated[
+        str | None, typer.Option(help="Comma list (default: the preset's, or vanilla and learningflow).")
+    ] = None,
+    algorithms: Annotated[str | None, typer.Option(help="Comma list (default: the preset's, or ppo).")] = None,
+    eval_episodes: Annotated[int, typer.Option(help="Evaluation episodes per cell (the paper: 100).")] = 100,
+    eval_seed: Annotated[
+        int | None, typer.Option(help="First evaluation seed (default far above any training seed).")
+    ] = None,
+    review: Annotated[str, typer.Option(help="auto, or manual: a person reviews the agents' runs.")] = "auto",
+    name: Annotated[str, typer.Option(help="Experiment name shown in the dashboard.")] = "",
+    local: Annotated[
+        int,
+        typer.Option(
+            min=0, help="Run N worker processes here (no deployment needed); 0: the deployment's workers take the runs."
+        ),
+    ] = 0,
+    detach: Annotated[bool, typer.Option(help="Print the id and return; the workers go on.")] = False,
+) -> None:
+    """Create an experiment (one ordinary, auto-approved run per grid point), queue its runs, follow them."""
+    from pydantic import ValidationError
+
+    from learningflow.cli.embedded import migrate
+    from learningflow.cli.local_processes import stop_processes
+    from learningflow.experiments.lifecycle import create_experiment
+    from learningflow.queue import CeleryDispatcher
+    from learningflow.schemas import ExperimentCreate
+
+    body = spec_from_options(
+        preset=preset,
+        seeds=seeds,
+        total_episodes=episodes,
+        stage_episodes=stage_episodes,
+        reward_interval=reward_interval,
+        scenarios=scenarios,
+        methods=methods,
+        algorithms=algorithms,
+        eval_episodes=eval_episodes,
+        eval_seed=eval_seed,
+        review=review,
+        name=name,
+    )
+    try:
+        spec = ExperimentCreate.model_validate(body)
+    except ValidationError as exc:
+        msgs = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'experiment'}: {e['msg']}" for e in exc.errors())
+        typer.echo(f"error: {msgs.replace('Value error, ', '')}", err=True)
+        raise typer.Exit(2) from None
+    migrate()
+    procs = workers(local) if local else []
+    try:
+        experiment = create_experiment(spec, "cli", CeleryDispatcher())
+        typer.echo(experiment.id)
+        console.print(
+            f"experiment {experiment.id}: {spec.run_count} runs queued"
+            + (
+                f" on {local} local worker processes"
+                if local
+                else " (the deployment's workers take them; none running? add --local N)"
+            ),
+            highlight=False,
+        )
+        if detach:
+            return
+        data = follow(experiment.id)
+        print_experiment(console, data)
+    except KeyboardInterrupt:
+        console.print(
+            "interrupted: the runs stay stored and go on when workers run again "
+            "(`learningflow worker`, or `learningflow experiment resume ID --local N`)"
+        )
+        raise typer.Exit(130) from None
+    finally:
+        stop_processes(procs)
+
+
+@app.command()
+def resume(
+    experiment: Annotated[int, typer.Argument(help="Experiment id.")],
+    local: Annotated[int, typer.Option(min=0, help="Run N worker processes here until it is done.")] = 0,
+) -> None:
+    """Follow an experiment again (its runs resume on whichever workers run; `--local N` brings some)."""
+    from learningflow.cli.local_processes import stop_processes
+
+    procs = workers(local) if local else []
+    try:
+        print_experiment(console, follow(experiment))
+    finally:
+        stop_processes(procs)
+
+
+@app.command()
+def show(experiment: Annotated[int, typer.Argument(help="Experiment id.")]) -> None:
+    """Print an experiment's state, its Table I and the differences against vanilla."""
+    from learningflow.runs import NotFound
+
+    try:
+        print_experiment(console, _data(experiment))
+    except NotFound as exc:
+        typer.echo(f"error: {exc}", err=True)
+        raise typer.Exit(1) from None
+
+
+@app.command()
+def report(
+    experiment: Annotated[int, typer.Argument(help="Experiment id.")],
+    format: Annotated[Format, typer.Option("--format", help="html, md, json or pdf.")] = Format.md,
+    output: Annotated[Path | None, typer.Option(help="File (default: learningflow-experiment-ID.FORMAT).")] = None,
+) -> None:
+    """Write an experiment's report (the HTML one opens offline)."""
+    import json
+
+    from learningflow.reports import experiment as exports
+    from learningflow.reports.export import to_pdf
+
+    data = _data(experiment)
+    target = output or Path(f"learningflow-experiment-{experiment}.{format.value}")
+    rendered = {
+        Format.json: lambda: json.dumps(data, indent=2),
+        Format.md: lambda: exports.to_markdown(data),
+        Format.html: lambda: exports.to_html(data),
+        Format.pdf: lambda: to_pdf(exports.to_html(data)),
+    }[format]()
+    target.write_bytes(rendered if isinstance(rendered, bytes) else rendered.encode("utf-8"))
+    console.print(f"wrote {target}", highlight=False)

@@ -1,0 +1,117 @@
+"""An experiment's life: create every run of its grid in one transaction, pause / resume / stop them as a whole,
+and evaluate each run's final checkpoint once it is done (on the experiment's fixed evaluation seeds)."""
+
+from __future__ import annotations
+
+import logging
+
+from sqlmodel import col, exists, select
+
+from learningflow import evaluations, events, runs
+from learningflow.queue import fan_out_evaluation
+from learningflow.rl.presets import get_preset
+from learningflow.runs.planning import new_run
+from learningflow.schemas import ExperimentCreate, RunCreate
+from learningflow.store.db import session_scope
+from learningflow.store.models import ApprovalMode, Evaluation, Experiment, Run, RunState
+
+log = logging.getLogger(__name__)
+
+FINISHED_TRAINING = frozenset({*runs.TERMINAL_STATES, RunState.evaluating})  # controls no longer apply
+
+
+def grid(spec: ExperimentCreate, name: str) -> list[RunCreate]:
+    """Every run of the grid, scenario-major, as ordinary run requests."""
+    return [
+        RunCreate(
+            name=f"{name} · {scenario} {method} {algorithm} seed {seed}"[:200],
+            scenario=scenario,
+            method=method,
+            algorithm=algorithm,
+            seed=seed,
+            total_episodes=spec.total_episodes,
+            stage_episodes=spec.stage_episodes,
+            reward_interval=spec.reward_interval,
+            agent_team=spec.agent_team,
+            approval_mode=ApprovalMode.manual if spec.review == "manual" and get_preset(method).agents else "auto",
+        )
+        for scenario in spec.scenarios
+        for method in spec.methods
+        for algorithm in spec.algorithms
+        for seed in spec.seeds
+    ]
+
+
+def create_experiment(spec: ExperimentCreate, actor: str, dispatcher: runs.Dispatcher) -> Experiment:
+    """Store the experiment and all its runs in one transaction (nothing half-way), then queue every run."""
+    name = spec.name or f"{spec.preset or 'experiment'}: {len(spec.seeds)} seeds x {spec.total_episodes} episodes"
+    requests = grid(spec, name)  # a grid value no run accepts fails here, before anything is stored
+    with session_scope() as session:
+        experiment = Experiment(name=name, created_by=actor, spec=spec.model_dump(mode="json"))
+        session.add(experiment)
+        session.flush()
+        run_ids = [new_run(session, data, experiment.id).id for data in requests]
+    for run_id in run_ids:
+        events.announce(run_id)
+        dispatcher.plan(run_id)
+    return experiment
+
+
+def get_experiment(session, experiment_id: int) -> Experiment:
+    return runs.get_row(session, Experiment, experiment_id, "experiment")
+
+
+def control_experiment(experiment_id: int, action: str, actor: str, dispatcher: runs.Dispatcher) -> dict:
+    """Apply pause / resume / stop to every run still training; says which runs it reached and which it skipped."""
+    with session_scope() as session:
+        get_experiment(session, experiment_id)
+        living = session.exec(
+            select(Run.id).where(Run.experiment_id == experiment_id, col(Run.state).not_in(list(FINISHED_TRAINING)))
+        ).all()
+    applied, skipped = [], []
+    for run_id in living:
+        try:
+            runs.control_run(run_id, action, actor, dispatcher)
+            applied.append(run_id)
+        except runs.Conflict as exc:  # already paused, not paused, or finished meanwhile
+            skipped.append({"run_id": run_id, "reason": str(exc)})
+    if not applied and not skipped:
+        raise runs.Conflict(f"experiment {experiment_id} has no run still training: nothing to {action}")
+    return {"experiment_id": experiment_id, "action": action, "applied": applied, "skipped": skipped}
+
+
+def due_for_evaluation(run_id: int | None = None) -> list[tuple[int, str, dict]]:
+    """Experiment runs that finished training without trouble and have no evaluation yet: (run id, scenario,
+    experiment spec)."""
+    with session_scope() as session:
+        query = (
+            select(Run.id, Run.scenario, Experiment.spec)
+            .join(Experiment, col(Experiment.id) == col(Run.experiment_id))
+            .where(
+                col(Run.state) == RunState.done,
+                col(Run.error) == "",  # a failed evaluation keeps its reason; a person evaluates again
+                ~exists().where(col(Evaluation.run_id) == col(Run.id)),
+            )
+        )
+        if run_id is not None:
+            query = query.where(col(Run.id) == run_id)
+        return [tuple(row) for row in session.exec(query).all()]
+
+
+def evaluate_due(run_id: int | None = None) -> list[int]:
+    """Fan out the evaluation of every due experiment run (or of this one): its own scenario, the experiment's
+    episodes per cell and evaluation seeds. Safe to call from several workers: a run already evaluating is skipped."""
+    started = []
+    for rid, scenario, spec in due_for_evaluation(run_id):
+        try:
+            plan = evaluations.start(rid, spec["eval_episodes"], [scenario], spec["eval_seed"])
+        except runs.Conflict:
+            continue  # another worker started it a moment ago
+        try:
+            fan_out_evaluation(plan)
+        except Exception as exc:  # broker away: put the run back; the next sweep tries again
+            evaluations.put_back(rid, plan.previous_state)
+            log.warning("could not queue the evaluation of run %s: %s", rid, exc)
+            continue
+        started.append(rid)
+    return started

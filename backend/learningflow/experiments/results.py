@@ -1,0 +1,158 @@
+"""What an experiment's runs have produced so far, read from the store: each run's evaluation on its own
+scenario, its learning curve (rollup blocks), target-mix episodes for sample efficiency, and the curricula
+and reward revisions of the agents' runs."""
+
+from __future__ import annotations
+
+from collections import defaultdict
+
+from sqlmodel import Session, col, func, select
+
+from learningflow.experiments.aggregate import RunResult, episodes_to_target
+from learningflow.reward import code_hash
+from learningflow.rl.presets import get_preset
+from learningflow.runs import TERMINAL_STATES
+from learningflow.store import rollup
+from learningflow.store.models import Episode, EpisodeRollup, Evaluation, Proposal, ProposalStatus, Run, RunState
+
+TARGET_MIX_MOTION = "random"  # the target task mix: every density, random motion (rl.curriculum.target_mix)
+LIVING = frozenset({RunState.planning, RunState.training, RunState.evaluating})
+
+
+def experiment_runs(session: Session, experiment_id: int) -> list[Run]:
+    return list(session.exec(select(Run).where(Run.experiment_id == experiment_id).order_by(Run.id)).all())
+
+
+def latest_evaluations(session: Session, run_ids: list[int]) -> dict[int, Evaluation]:
+    """The newest evaluation of each run."""
+    newest = select(func.max(Evaluation.id)).where(col(Evaluation.run_id).in_(run_ids)).group_by(Evaluation.run_id)
+    rows = session.exec(select(Evaluation).where(col(Evaluation.id).in_(newest))).all() if run_ids else []
+    return {e.run_id: e for e in rows}
+
+
+def eval_cells(evaluation: Evaluation, scenario: str) -> dict[str, dict[str, float]]:
+    """density -> outcome -> % of the evaluation's cells on `scenario`."""
+    return {
+        c["density"]: {o: 100.0 * c[o] / c["episodes"] for o in ("success", "collision", "timeout")}
+        for c in evaluation.cells
+        if c["scenario"] == scenario and c["episodes"]
+    }
+
+
+def _curves(session: Session, run_list: list[Run]) -> dict[int, list[tuple[int, float]]]:
+    """Success % of each run's rollup blocks, at the episode count where the block ends: every full block,
+    and the last one of a run that ended (so the seeds of one budget meet at the same points)."""
+    ended = {r.id for r in run_list if r.state in TERMINAL_STATES}
+    rows = session.exec(
+        select(EpisodeRollup.run_id, EpisodeRollup.block, EpisodeRollup.count, EpisodeRollup.success)
+        .where(col(EpisodeRollup.run_id).in_([r.id for r in run_list]))
+        .order_by(EpisodeRollup.run_id, EpisodeRollup.block)
+    ).all()
+    curves: dict[int, list[tuple[int, float]]] = defaultdict(list)
+    for run_id, block, count, success in rows:
+        if count and (count == rollup.WIDTH or run_id in ended):
+            curves[run_id].append((block * rollup.WIDTH + count, 100.0 * success / count))
+    return curves
+
+
+def _target_mix_outcomes(session: Session, run_ids: list[int]) -> dict[int, list[tuple[int, str]]]:
+    rows = session.exec(
+        select(Episode.run_id, Episode.index, Episode.outcome)
+        .where(col(Episode.run_id).in_(run_ids), col(Episode.cell).like(f"%/{TARGET_MIX_MOTION}"))
+        .order_by(Episode.run_id, Episode.index)
+    ).all()
+    found: dict[int, list[tuple[int, str]]] = defaultdict(list)
+    for run_id, index, outcome in rows:
+        found[run_id].append((index, outcome))
+    return found
+
+
+def run_results(session: Session, run_list: list[Run]) -> list[RunResult]:
+    """Every run as the aggregation needs it (cells only once evaluated on its final checkpoint)."""
+    ids = [r.id for r in run_list]
+    evaluations = latest_evaluations(session, ids)
+    curves, target = _curves(session, run_list), _target_mix_outcomes(session, ids)
+    results = []
+    for run in run_list:
+        evaluation = evaluations.get(run.id)
+        cells = eval_cells(evaluation, run.scenario) if evaluation and run.state == RunState.done else None
+        results.append(
+            RunResult(
+                run_id=run.id,
+                name=run.name,
+                scenario=run.scenario,
+                method=run.method,
+                algorithm=run.algorithm,
+                seed=run.seed,
+                state=run.state,
+                error=run.error,
+                cells=cells or None,
+                curve=curves.get(run.id, []),
+                episodes_to_target=episodes_to_target(target.get(run.id, [])),
+            )
+        )
+    return results
+
+
+def run_progress(run: Run, evaluated: bool) -> dict:
+    """One run's line on the experiment page."""
+    return {
+        "id": run.id,
+        "name": run.name,
+        "scenario": run.scenario,
+        "method": run.method,
+        "algorithm": run.algorithm,
+        "seed": run.seed,
+        "state": run.state,
+        "error": run.error,
+        "episodes_done": run.episodes_done,
+        "total_episodes": run.total_episodes,
+        "evaluated": evaluated,
+    }
+
+
+def status(runs: list[tuple[str, str, bool]]) -> str:
+    """The experiment's state from its runs' (state, error, evaluated): running, awaiting review, paused,
+    stopped or done. A run done but not yet evaluated (and not failed at it) still counts as running."""
+    states = {state for state, _, _ in runs}
+    unevaluated = any(state == RunState.done and not error and not evaluated for state, error, evaluated in runs)
+    if states & LIVING or unevaluated:
+        return "running"
+    if RunState.awaiting_review in states:
+        return "awaiting review"
+    if RunState.paused in states:
+        return "paused"
+    if states <= TERMINAL_STATES and RunState.stopped in states:
+        return "stopped"
+    return "done"
+
+
+def run_states(session: Session, experiment_id: int) -> list[tuple[str, str, bool]]:
+    """(state, error, evaluated) of every run of the experiment, for `status` without the tables."""
+    evaluated = select(Evaluation.run_id).where(col(Evaluation.run_id) == col(Run.id)).exists()
+    rows = session.exec(select(Run.state, Run.error, evaluated).where(Run.experiment_id == experiment_id)).all()
+    return [(state, error, bool(ev)) for state, error, ev in rows]
+
+
+def curricula(session: Session, run_list: list[Run]) -> list[dict]:
+    """For each agents' run: the approved stages in order (cell, whether the reward changed, the proposal)."""
+    agent_runs = {r.id: r for r in run_list if get_preset(r.method).agents}
+    rows = session.exec(
+        select(Proposal)
+        .where(col(Proposal.run_id).in_(list(agent_runs)), Proposal.status == ProposalStatus.approved)
+        .order_by(Proposal.run_id, Proposal.stage_index)
+    ).all()
+    stages: dict[int, list[dict]] = defaultdict(list)
+    for p in rows:
+        stages[p.run_id].append(
+            {
+                "stage_index": p.stage_index,
+                "cell": p.curriculum_cell,
+                "proposal_id": p.id,
+                "reward_changed": code_hash(p.reward_code) != code_hash(p.base_reward_code),
+            }
+        )
+    return [
+        {"run_id": rid, "name": run.name, "scenario": run.scenario, "seed": run.seed, "stages": stages.get(rid, [])}
+        for rid, run in agent_runs.items()
+    ]

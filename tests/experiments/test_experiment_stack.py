@@ -1,0 +1,171 @@
+"""Experiments on the real stack (uvicorn, a Celery worker on the filesystem broker, SQLite): a tiny grid
+trained and evaluated over two worker processes, its stream, its reports, its controls, and bad bodies."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+
+import httpx
+import pytest
+from learningflow.cli.embedded import worker_command
+from learningflow.cli.local_processes import stop_processes
+
+from tests.support.stack import REPO
+
+TINY = {
+    "name": "tiny",
+    "scenarios": ["merging"],
+    "methods": ["vanilla", "learningflow"],
+    "seeds": [0, 1],
+    "total_episodes": 4,
+    "stage_episodes": 2,
+    "reward_interval": 2,
+    "eval_episodes": 2,
+}
+
+
+@pytest.fixture
+def second_worker(sqlite_stack):
+    """One more worker process on the stack's broker and database: the grid goes over two."""
+    log = sqlite_stack.logs / "worker2.log"
+    proc = subprocess.Popen(
+        worker_command(1), env=sqlite_stack.env, cwd=REPO, stdout=open(log, "w"), stderr=subprocess.STDOUT
+    )
+    yield log
+    stop_processes([proc], timeout_s=3)
+
+
+def stream_events(stack, path: str, read_s: float = 5.0) -> list[dict]:
+    """The SSE events of `path` until the server ends the stream (or `read_s` passes without a byte)."""
+    events, current = [], {}
+    try:
+        with httpx.stream(
+            "GET", stack.base_url + path, headers=stack.auth_headers, timeout=httpx.Timeout(10, read=read_s)
+        ) as response:
+            for line in response.iter_lines():
+                if line.startswith(("id:", "event:", "data:")):
+                    key, _, value = line.partition(":")
+                    current[key] = json.loads(value) if key == "data" else value.strip()
+                elif line == "" and current:
+                    events.append(current)
+                    current = {}
+    except httpx.ReadTimeout:
+        pass
+    return events
+
+
+def test_tiny_experiment_trains_evaluates_and_fills_the_table(sqlite_stack, second_worker):
+    stack = sqlite_stack
+    created = stack.http.post("/api/experiments", json=TINY)
+    assert created.status_code == 201, created.text
+    experiment = created.json()
+    assert experiment["runs"] == 4 and experiment["status"] == "running"
+    assert experiment["spec"]["algorithms"] == ["ppo"]  # the default filled in and stored
+    eid = experiment["id"]
+
+    detail = stack.wait_for(
+        lambda: (d := stack.http.get(f"/api/experiments/{eid}").json())["experiment"]["status"] == "done" and d,
+        timeout=600,
+        interval=2,
+        what="the tiny experiment to finish",
+    )
+    assert all(r["state"] == "done" and r["evaluated"] for r in detail["runs"])
+    table = detail["table"]
+    assert [(r["method"], r["n"], r["seeds"]) for r in table["rows"]] == [
+        ("vanilla", 2, [0, 1]),
+        ("learningflow", 2, [0, 1]),
+    ]
+    for row in table["rows"]:
+        for density in ("empty", "low", "medium", "high"):
+            cell = row["cells"][density]
+            assert sum(cell[o]["mean"] for o in ("success", "collision", "timeout")) == pytest.approx(100.0)
+    (diff,) = table["differences"]
+    assert diff["n"] == 2 and all(isinstance(c["success"]["verdict"], str) for c in diff["cells"].values())
+    assert table["excluded"] == [] and table["waiting"] == 0
+    # each final checkpoint was evaluated on its own scenario, on the experiment's seeds, 2 episodes per cell
+    for run in detail["runs"]:
+        (evaluation,) = stack.http.get(f"/api/runs/{run['id']}/evaluations").json()
+        assert {c["scenario"] for c in evaluation["cells"]} == {"merging"}
+        assert evaluation["episodes_per_cell"] == 2
+        assert stack.http.get(f"/runs/{run['id']}").status_code == 200  # an ordinary run page
+    assert detail["eval_seeds"][0] == {
+        "scenario": "merging",
+        "density": "empty",
+        "first": 3_000_000_000,
+        "last": 3_000_000_001,
+    }
+    (lf_curricula, _) = detail["curricula"]
+    assert lf_curricula["stages"] and all(s["proposal_id"] for s in lf_curricula["stages"])
+    assert [(c["method"], c["episodes"], c["seeds"]) for c in detail["curves"]] == [
+        ("vanilla", [4], [2]),  # one short block per run, both seeds
+        ("learningflow", [4], [2]),
+    ]
+    assert "learningflow.train" in second_worker.read_text()  # the second worker took runs too
+
+    events = stream_events(stack, f"/api/experiments/{eid}/events")
+    assert events[0]["event"] == "runs" and len(events[0]["data"]["runs"]) == 4  # a snapshot first
+    assert events[-1]["event"] == "end" and events[-1]["data"] == {"status": "done"}
+    assert stream_events(stack, f"/api/experiments/{eid}/events?after={events[0]['id']}")[0]["event"] == "end"
+
+    md = stack.http.get(f"/experiments/{eid}/report.md")
+    assert md.status_code == 200 and "## Table I" in md.text and "| Merging | LearningFlow | PPO | 2 |" in md.text
+    html = stack.http.get(f"/experiments/{eid}/report.html").text
+    assert "Plotly" in html and 'id="table-one"' in html and "<script src=" not in html  # self-contained
+    assert stack.http.get(f"/experiments/{eid}/report.json").json()["table"] == table
+    listed = stack.http.get("/api/experiments").json()
+    assert next(e for e in listed if e["id"] == eid)["evaluated"] == 4
+
+
+def test_experiment_pauses_resumes_and_stops_as_a_whole(sqlite_stack):
+    stack = sqlite_stack
+    body = {**TINY, "name": "controls", "total_episodes": 400, "stage_episodes": 2, "methods": ["learningflow"]}
+    eid = stack.http.post("/api/experiments", json=body).json()["id"]
+    paused = stack.http.post(f"/api/experiments/{eid}/control", json={"action": "pause"})
+    assert paused.status_code == 200 and len(paused.json()["applied"]) == 2
+    stack.wait_for(
+        lambda: stack.http.get(f"/api/experiments/{eid}").json()["experiment"]["status"] == "paused",
+        what="every run paused",
+    )
+    again = stack.http.post(f"/api/experiments/{eid}/control", json={"action": "pause"}).json()
+    assert again["applied"] == [] and "already paused" in again["skipped"][0]["reason"]
+    resumed = stack.http.post(f"/api/experiments/{eid}/control", json={"action": "resume"}).json()
+    assert len(resumed["applied"]) == 2
+    stopped = stack.http.post(f"/api/experiments/{eid}/control", json={"action": "stop"}).json()
+    assert len(stopped["applied"]) == 2
+    detail = stack.wait_for(
+        lambda: (d := stack.http.get(f"/api/experiments/{eid}").json())["experiment"]["status"] == "stopped" and d,
+        what="every run stopped",
+    )
+    assert {r["state"] for r in detail["runs"]} == {"stopped"}
+    assert [e["reason"] for e in detail["table"]["excluded"]] == ["stopped", "stopped"]  # said, not hidden
+    nothing = stack.http.post(f"/api/experiments/{eid}/control", json={"action": "stop"})
+    assert nothing.status_code == 409 and "no run still training" in nothing.json()["detail"]
+
+
+@pytest.mark.parametrize(
+    ("change", "field", "words"),
+    [
+        ({"methods": ["vanilla", "magic"]}, "methods", "valid methods: vanilla, learningflow"),
+        ({"algorithms": ["ppo", "ppo"]}, "algorithms", "each at most once"),
+        ({"scenarios": ["moon"]}, "scenarios", "valid scenarios: merging, overtaking"),
+        ({"seeds": []}, "seeds", "at least 1"),
+        ({"seeds": [3, 3]}, "seeds", "repeated: 3"),
+        ({"eval_seed": 1}, None, "overlap the training seeds"),
+        ({"seeds": list(range(150)), "methods": ["vanilla", "learningflow"]}, None, "over the limit of 200"),
+        ({"total_episodes": 1}, None, "below one stage"),
+        ({"preset": "table9"}, "preset", "table1"),
+        ({"seeds": [0], "bogus": 1}, "bogus", "Extra inputs"),
+    ],
+)
+def test_bad_experiments_are_refused_and_nothing_is_created(sqlite_stack, change, field, words):
+    stack = sqlite_stack
+    before = (len(stack.http.get("/api/experiments").json()), len(stack.http.get("/api/runs").json()))
+    response = stack.http.post("/api/experiments", json={**TINY, **change})
+    assert response.status_code == 422, response.text
+    (error, *_) = response.json()["detail"]
+    assert words in error["msg"]
+    if field:
+        assert error["loc"][-1] == field
+    assert (len(stack.http.get("/api/experiments").json()), len(stack.http.get("/api/runs").json())) == before
+    assert stack.http.get("/api/experiments/999999").status_code == 404
