@@ -10,6 +10,8 @@ import httpx
 import pytest
 from learningflow.cli.embedded import worker_command
 from learningflow.cli.local_processes import stop_processes
+from learningflow.cli.main import app
+from typer.testing import CliRunner
 
 from tests.support.stack import REPO
 
@@ -169,3 +171,34 @@ def test_bad_experiments_are_refused_and_nothing_is_created(sqlite_stack, change
         assert error["loc"][-1] == field
     assert (len(stack.http.get("/api/experiments").json()), len(stack.http.get("/api/runs").json())) == before
     assert stack.http.get("/api/experiments/999999").status_code == 404
+
+
+def test_remote_cli_starts_follows_shows_and_exports_an_experiment(sqlite_stack, tmp_path):
+    stack = sqlite_stack
+    token = stack.http.post("/api/auth/tokens", json={"name": "experiments"}).raise_for_status().json()["token"]
+    env = {"LEARNINGFLOW_URL": stack.base_url, "LEARNINGFLOW_TOKEN": token}
+    args = ["--seeds", "5,", "-n", "2", "--stage-episodes", "2", "--scenarios", "merging", "--methods", "vanilla"]
+    started = CliRunner().invoke(app, ["remote", "experiment", "start", *args, "--eval-episodes", "1"], env=env)
+    assert started.exit_code == 0, started.output
+    eid = int(started.stdout.strip().splitlines()[0])
+    assert "1 runs" in started.stderr and "Table I" in started.stdout  # followed to the end, then the table
+    assert "one seed" not in started.stdout  # no pairs: vanilla alone
+    detail = stack.http.get(f"/api/experiments/{eid}").json()
+    assert detail["experiment"]["status"] == "done" and detail["runs"][0]["seed"] == 5
+    shown = CliRunner().invoke(app, ["remote", "experiment", "show", str(eid)], env=env)
+    assert shown.exit_code == 0 and f"experiment {eid}" in shown.stdout and "Vanilla" in shown.stdout
+    target = tmp_path / "exp.md"
+    written = CliRunner().invoke(app, ["remote", "experiment", "report", str(eid), "--output", str(target)], env=env)
+    assert written.exit_code == 0 and "## Table I" in target.read_text()
+    refused = CliRunner().invoke(app, ["remote", "experiment", "start", "--methods", "magic", "--no-follow"], env=env)
+    assert refused.exit_code == 1 and "methods: unknown 'magic'" in refused.stderr
+
+
+def test_local_cli_refuses_a_bad_grid_before_touching_anything(tmp_path):
+    result = CliRunner().invoke(
+        app, ["experiment", "start", "--seeds", "1,1", "--detach"], env={"LEARNINGFLOW_DATA_DIR": str(tmp_path)}
+    )
+    assert result.exit_code == 2 and "seeds must be distinct; repeated: 1" in result.stderr
+    assert not any(tmp_path.iterdir())  # no database, no broker folders
+    bad_seeds = CliRunner().invoke(app, ["experiment", "start", "--seeds", "a,b"])
+    assert bad_seeds.exit_code == 2 and "not a seed count or list" in bad_seeds.output

@@ -5,23 +5,20 @@ from __future__ import annotations
 
 import os
 import subprocess
-import time
 from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-from learningflow.cli.experiment_view import SEEDS_HELP, parse_seeds, print_experiment
+from learningflow.cli.experiment_view import SEEDS_HELP, follow_experiment, print_experiment, spec_from_options
 from learningflow.rl.schedule import REWARD_INTERVAL, STAGE_EPISODES
 
 app = typer.Typer(
     help="Experiments: the paper's tables over seeds (scenarios x methods x learners x seeds).", no_args_is_help=True
 )
 console = Console()
-SETTLED = ("done", "stopped")
 
 
 class Preset(StrEnum):
@@ -34,24 +31,6 @@ class Format(StrEnum):
     md = "md"
     json = "json"
     pdf = "pdf"
-
-
-def _names(text: str | None) -> list[str] | None:
-    return [w.strip() for w in text.split(",") if w.strip()] if text else None
-
-
-def spec_from_options(**options) -> dict:
-    """The ExperimentCreate body from CLI options: lists from comma text, seeds from a count or list, and
-    only what was given (the rest takes the preset's or the defaults)."""
-    body = {k: v for k, v in options.items() if v is not None}
-    for key in ("scenarios", "methods", "algorithms"):
-        if key in body:
-            body[key] = _names(body[key])
-    if "seeds" in body:
-        body["seeds"] = parse_seeds(body["seeds"])
-    if "preset" in body:
-        body["preset"] = str(body["preset"])
-    return body
 
 
 def workers(count: int) -> list[subprocess.Popen]:
@@ -78,31 +57,9 @@ def _data(experiment_id: int) -> dict:
         return experiment_data(session, experiment_id)
 
 
-def follow(experiment_id: int, poll_s: float = 2.0) -> dict:
-    """A progress bar over every run's episodes and evaluations until the experiment is done or stopped."""
-    data = _data(experiment_id)
-    spec = data["experiment"]["spec"]
-    total = len(data["runs"]) * (spec["total_episodes"] + 1)  # + 1: its evaluation
-    columns = (
-        TextColumn("[bold]experiment {task.fields[id]}[/] {task.fields[status]}"),
-        BarColumn(),
-        MofNCompleteColumn(),
-        TextColumn("{task.fields[runs]}"),
-        TimeElapsedColumn(),
-        TextColumn("ETA"),
-        TimeRemainingColumn(),
-    )
-    with Progress(*columns, console=console) as progress:
-        task = progress.add_task("", total=total, id=experiment_id, status="", runs="")
-        while True:
-            e = data["experiment"]
-            done = sum(r["episodes_done"] + r["evaluated"] for r in data["runs"])
-            runs_text = f"runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
-            progress.update(task, completed=done, status=e["status"], runs=runs_text)
-            if e["status"] in SETTLED or e["status"] in ("paused", "awaiting review"):
-                return data
-            time.sleep(poll_s)
-            data = _data(experiment_id)
+def follow(experiment_id: int) -> dict:
+    """A progress bar until the experiment is done, stopped, paused or waits for a person."""
+    return follow_experiment(lambda: _data(experiment_id))
 
 
 @app.command()

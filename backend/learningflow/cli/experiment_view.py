@@ -1,13 +1,19 @@
-"""How experiments read on the command line: the `--seeds` option, and an experiment (the API's
-ExperimentDetail) as terminal tables; shared by `learningflow experiment` and `learningflow remote experiment`."""
+"""How experiments read on the command line: options into an ExperimentCreate body, a progress bar, and an
+experiment (the API's ExperimentDetail) as terminal tables; shared by `learningflow experiment` (local) and
+`learningflow remote experiment` (over HTTP)."""
 
 from __future__ import annotations
 
+import time
+from collections.abc import Callable
+
 import typer
 from rich.console import Console
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
 
+HALTED = ("done", "stopped", "paused", "awaiting review")  # the progress bar stops following here
 SEEDS_HELP = "Training seeds: a count N (seeds 0 .. N-1) or a comma list (e.g. 7,8,9; a single seed 7 is '7,')."
 
 
@@ -23,12 +29,64 @@ def parse_seeds(text: str) -> list[int]:
     return [int(w) for w in seeds]
 
 
+def _names(text: str | None) -> list[str] | None:
+    return [w.strip() for w in text.split(",") if w.strip()] if text else None
+
+
+def spec_from_options(**options) -> dict:
+    """The ExperimentCreate body from CLI options: lists from comma text, seeds from a count or list, and
+    only what was given (the rest takes the preset's or the defaults)."""
+    body = {k: v for k, v in options.items() if v is not None}
+    for key in ("scenarios", "methods", "algorithms"):
+        if key in body:
+            body[key] = _names(body[key])
+    if "seeds" in body:
+        body["seeds"] = parse_seeds(body["seeds"])
+    if "preset" in body:
+        body["preset"] = str(body["preset"])
+    return body
+
+
+def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Console | None = None) -> dict:
+    """A progress bar over every run's episodes (and its evaluation) from `read()` (an ExperimentDetail), until
+    the experiment is done or stopped, or halts for a person (paused, awaiting review); returns the last read."""
+    console = console or Console(stderr=True)
+    data = read()
+    total = len(data["runs"]) * (data["experiment"]["spec"]["total_episodes"] + 1)  # + 1: its evaluation
+    columns = (
+        TextColumn("[bold]experiment {task.fields[id]}[/] {task.fields[status]}"),
+        BarColumn(),
+        MofNCompleteColumn(),
+        TextColumn("{task.fields[runs]}"),
+        TimeElapsedColumn(),
+        TextColumn("ETA"),
+        TimeRemainingColumn(),
+    )
+    with Progress(*columns, console=console) as progress:
+        task = progress.add_task("", total=total, id=data["experiment"]["id"], status="", runs="")
+        while True:
+            e = data["experiment"]
+            done = sum(r["episodes_done"] + r["evaluated"] for r in data["runs"])
+            runs_text = f"runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
+            progress.update(task, completed=done, status=e["status"], runs=runs_text)
+            if e["status"] in HALTED:
+                return data
+            time.sleep(poll_s)
+            data = read()
+
+
 def _ci(c: dict, signed: bool = False) -> str:
     if c["mean"] is None:
         return "-"
     f = "{:+.1f}" if signed else "{:.1f}"
     text = f.format(c["mean"])
     return text + (f" [{f.format(c['low'])}, {f.format(c['high'])}]" if c["low"] is not None else "")
+
+
+def _sct(cell: dict) -> str:
+    """Success with its interval, collision and timeout as means: one density of Table I in a terminal."""
+    means = [cell[o]["mean"] for o in ("collision", "timeout")]
+    return f"{_ci(cell['success'])} " + " ".join("-" if m is None else f"{m:.0f}" for m in means)
 
 
 def print_experiment(console: Console, data: dict) -> None:
@@ -44,10 +102,10 @@ def print_experiment(console: Console, data: dict) -> None:
     if not t["rows"]:
         console.print(Text(f"no run evaluated yet ({t['waiting']} on their way)"))
     else:
-        table = Table("scenario", "method", "learner", "seeds", *[f"{d} S/C/TO %" for d in t["densities"]])
+        table = Table("scenario", "method", "learner", "seeds", *[f"{d}: S [95% CI] C TO %" for d in t["densities"]])
         table.title = "Table I: " + t["mean_ci"]
         for row in t["rows"]:
-            cells = [" / ".join(_ci(row["cells"][d][o]) for o in t["outcomes"]) for d in t["densities"]]
+            cells = [_sct(row["cells"][d]) for d in t["densities"]]
             table.add_row(*map(Text, [row["scenario"], row["label"], row["algorithm"].upper(), str(row["n"]), *cells]))
         console.print(table)
     if t["differences"]:
