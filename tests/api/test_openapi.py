@@ -17,6 +17,8 @@ from learningflow.api.routes import (
     docs,
     evaluations,
     events,
+    experiment_pages,
+    experiments,
     pages,
     proposals,
     reports,
@@ -27,8 +29,22 @@ from learningflow.api.routes import runs as runs_routes
 from pydantic import BaseModel
 from sse_starlette.sse import EventSourceResponse
 
-ROUTE_MODULES = (admin_pages, auth, docs, evaluations, events, pages, proposals, reports, review, runs_routes, users)
-STREAMS = {("GET", "/api/runs/{run_id}/events")}  # Server-Sent Events, not JSON
+ROUTE_MODULES = (
+    admin_pages,
+    auth,
+    docs,
+    evaluations,
+    events,
+    experiment_pages,
+    experiments,
+    pages,
+    proposals,
+    reports,
+    review,
+    runs_routes,
+    users,
+)
+STREAMS = {("GET", "/api/runs/{run_id}/events"), ("GET", "/api/experiments/{experiment_id}/events")}  # SSE, not JSON
 
 
 @pytest.fixture(scope="module")

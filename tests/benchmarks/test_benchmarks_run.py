@@ -19,6 +19,12 @@ KEYS = {
     "sim": {"ratio_mpc_overhead"},
     "sandbox": set(),
     "page": {"run_page_ms_200k"},
+    "experiment": {
+        "experiment_runs_per_hour_1worker",
+        "experiment_runs_per_hour_2workers",
+        "experiment_scaling_2v1",
+        "aggregate_ms_1000_runs",
+    },
 }
 
 

@@ -17,6 +17,10 @@ BENCHMARKS = {
     ),
     "sandbox": ("learningflow.cli.bench_sandbox", "Sandboxed reward call overhead vs plain Python (µs per call)."),
     "serve": ("learningflow.cli.bench_serve", "SSE p99 latency with 100 clients, PostgreSQL ingestion, run page."),
+    "experiment": (
+        "learningflow.cli.bench_experiment",
+        "Experiment runs per hour on one and two worker processes (same tiny grid), table build time.",
+    ),
     "train": ("learningflow.cli.bench_train", "PPO timesteps/s with 1 and 2 env processes, vs stock; eval episodes/s."),
 }
 

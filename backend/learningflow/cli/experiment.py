@@ -33,12 +33,13 @@ class Format(StrEnum):
     pdf = "pdf"
 
 
-def workers(count: int) -> list[subprocess.Popen]:
-    """`count` Celery worker processes on this machine's broker, sharing its cores (environments per run)."""
+def workers(count: int, n_envs: int | None = None) -> list[subprocess.Popen]:
+    """`count` Celery worker processes on this machine's broker; they share its cores: each run trains with
+    `n_envs` environment processes (default: the cores divided among the workers)."""
     from learningflow.cli.embedded import worker_command
     from learningflow.rl.envs import default_n_envs
 
-    env = {**os.environ, "LEARNINGFLOW_N_ENVS": str(max(1, default_n_envs() // count))}
+    env = {**os.environ, "LEARNINGFLOW_N_ENVS": str(n_envs or max(1, default_n_envs() // count))}
     logs = Path(os.environ.get("LEARNINGFLOW_DATA_DIR", ".var")) / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     return [

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from dataclasses import dataclass, field
+from functools import cache
 
 import numpy as np
 from scipy import stats
@@ -17,7 +18,7 @@ from learningflow.sim.curriculum import DENSITIES
 from learningflow.sim.outcomes import OUTCOMES
 
 CONFIDENCE = 0.95
-BOOTSTRAP_RESAMPLES = 9999
+BOOTSTRAP_RESAMPLES = 1999  # enough for a 95% percentile interval; keeps a 1,000-run table well under 0.5 s
 BOOTSTRAP_SEED = 0  # the same table every time it is built
 SUCCESS_TARGET = 80.0  # % success on the target mix that counts as "learned" (sample efficiency)
 MEAN_CI = "mean over seeds, 95% CI by Student's t with n-1 degrees of freedom (the seeds' spread), clipped to 0-100"
@@ -49,6 +50,12 @@ class RunResult:
         return (self.scenario, self.method, self.algorithm)
 
 
+@cache
+def t_quantile(dof: int) -> float:
+    """Student's t quantile of the two-sided CONFIDENCE interval."""
+    return float(stats.t.ppf(0.5 + CONFIDENCE / 2, dof))
+
+
 def interval(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mean and 95% t-interval along the last axis (n seeds); n = 1 gives no interval (NaN bounds)."""
     n = values.shape[-1]
@@ -57,7 +64,7 @@ def interval(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         nan = np.full_like(mean, np.nan)
         return mean, nan, nan
     sem = values.std(axis=-1, ddof=1) / np.sqrt(n)
-    half = stats.t.ppf(0.5 + CONFIDENCE / 2, n - 1) * sem  # sem 0 (identical seeds): a zero-width interval
+    half = t_quantile(n - 1) * sem  # sem 0 (identical seeds): a zero-width interval
     return mean, np.clip(mean - half, 0.0, 100.0), np.clip(mean + half, 0.0, 100.0)
 
 
@@ -132,6 +139,7 @@ def build_table(results: list[RunResult], densities: list[str] | None = None) ->
     densities = list(densities or DENSITIES)
     included = [r for r in results if r.state == "done" and r.cells and all(d in r.cells for d in densities)]
     excluded = [r for r in results if excluded_reason(r)]
+    counted = {r.run_id for r in included}
     groups: dict[tuple, list[RunResult]] = defaultdict(list)
     for r in included:
         groups[r.group].append(r)
@@ -180,7 +188,7 @@ def build_table(results: list[RunResult], densities: list[str] | None = None) ->
             }
             for r in excluded
         ],
-        "waiting": sum(1 for r in results if r not in included and not excluded_reason(r)),
+        "waiting": sum(1 for r in results if r.run_id not in counted and not excluded_reason(r)),
     }
 
 
