@@ -90,7 +90,8 @@ def test_tiny_experiment_trains_evaluates_and_fills_the_table(sqlite_stack, seco
         (evaluation,) = stack.http.get(f"/api/runs/{run['id']}/evaluations").json()
         assert {c["scenario"] for c in evaluation["cells"]} == {"merging"}
         assert evaluation["episodes_per_cell"] == 2
-        assert stack.http.get(f"/runs/{run['id']}").status_code == 200  # an ordinary run page
+        page = stack.http.get(f"/runs/{run['id']}")  # an ordinary run page, linked back to its experiment
+        assert page.status_code == 200 and f'href="/experiments/{eid}"' in page.text
     assert detail["eval_seeds"][0] == {
         "scenario": "merging",
         "density": "empty",

@@ -15,6 +15,7 @@ def run_view(run: Run) -> dict:
     return {
         "id": run.id,
         "name": run.name,
+        "experiment_id": run.experiment_id,
         "scenario": run.scenario,
         "method": run.method,
         "algorithm": run.algorithm,

@@ -44,6 +44,7 @@ class RunView(BaseModel):
 
     id: int
     name: str
+    experiment_id: int | None = Field(description="the experiment this run is a grid point of, if any")
     scenario: str
     method: str
     algorithm: str
