@@ -31,6 +31,7 @@ class LeaseSettings(BaseSettings):
 
     stage_lease_s: float = Field(default=60.0, gt=0)  # s without a heartbeat before a stage is rerun
     plan_lease_s: float = Field(default=300.0, gt=0)  # s of a silent planning round or queued stage, then re-queue
+    stage_max_attempts: int = Field(default=5, ge=1)  # workers a stage may lose before its run fails (a poison stage)
 
 
 def lease_settings() -> LeaseSettings:

@@ -12,12 +12,14 @@ from learningflow.store.db import session_scope
 from learningflow.store.models import (
     ApprovalMode,
     Decision,
+    Episode,
     Proposal,
     ProposalStatus,
     Run,
     RunControl,
     RunEvent,
     RunState,
+    Stage,
 )
 from sqlmodel import select
 
@@ -155,3 +157,20 @@ def test_an_edit_that_passes_is_what_trains(data_dir):
         assert session.get(Run, run_id).active_reward_code == edited
         memory = runs.build_memory(session, session.get(Run, run_id))
     assert [(n.action, n.edited) for n in memory.feedback] == [("edit_approve", True)]
+
+
+def test_a_stage_that_lost_its_worker_too_often_fails_the_run_with_the_reason(data_dir, monkeypatch):
+    monkeypatch.setenv("LEARNINGFLOW_STAGE_MAX_ATTEMPTS", "2")
+    queue = RecordingDispatcher()
+    run_id, proposal_id = _run_waiting(queue)
+    runs.approve(proposal_id, actor="tester", dispatcher=queue)  # stage 0 queued for a worker
+    with session_scope() as session:
+        stage = session.exec(select(Stage).where(Stage.run_id == run_id)).one()
+        stage.attempts = 2  # two workers took it and died (SIGKILL: no chance to say so)
+        session.add(stage)
+    runs.run_stage(run_id, 0, queue)  # the third claim gives up instead of training
+    with session_scope() as session:
+        run, stage = session.get(Run, run_id), session.exec(select(Stage).where(Stage.run_id == run_id)).one()
+        assert run.state == RunState.failed and stage.state == "failed" and stage.attempts == 3
+        assert "its worker was lost 2 times" in run.error and "LEARNINGFLOW_STAGE_MAX_ATTEMPTS=2" in run.error
+        assert session.exec(select(Episode).where(Episode.run_id == run_id)).first() is None  # nothing trained

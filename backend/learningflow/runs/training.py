@@ -48,24 +48,15 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
         if stage is None or run.state != RunState.training or not leases.claim_stage(session, stage.id):
             return  # done, held by a live worker, or the run moved on: a duplicate message does nothing
         session.refresh(stage)
-        proposal = session.get(Proposal, stage.proposal_id)
-        previous = session.exec(
-            select(Checkpoint).where(Checkpoint.run_id == run_id, Checkpoint.stage_index == stage_index - 1)
-        ).first()
-        _drop_stage_episodes(session, run, stage_index)
-        stage.state, stage.started_at = StageState.running, utcnow()
-        session.add(stage)
-        schedule = RunSchedule.of(run)
-        spec = StageSpec(
-            scenario=run.scenario,
-            reward_code=approval_of(session, proposal.id).final_code,
-            cell=proposal.curriculum_cell,
-            episodes=min(run.stage_episodes, run.total_episodes - run.episodes_done),
-            first_episode=run.episodes_done,
-            seed=schedule.stage_seed(run.seed, stage_index),
-            checkpoint_out=checkpoint_path(run_id, stage_index),
-            **schedule.stage_fields(run.algorithm, stage_index, Path(previous.path) if previous else None),
-        )
+        limit = leases.lease_settings().stage_max_attempts
+        if stage.attempts > limit:  # a stage that kills its worker must not take every worker down in turn
+            _give_up(session, run, stage, limit)
+            spec = None
+        else:
+            spec = _start(session, run, stage)
+    if spec is None:
+        events.announce(run_id)
+        return
     try:
         with leases.Heartbeat.stage(stage.id):
             result = train_stage(spec, episode_sink(run_id, stage_index, spec.eps))
@@ -103,6 +94,28 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
     events.announce(run_id)
     if replan:
         dispatcher.plan(run_id)
+
+
+def _start(session: Session, run: Run, stage: Stage) -> StageSpec:
+    """Mark the claimed stage running (its partial episodes of an earlier attempt dropped) and say what it trains."""
+    proposal = session.get(Proposal, stage.proposal_id)
+    previous = session.exec(
+        select(Checkpoint).where(Checkpoint.run_id == run.id, Checkpoint.stage_index == stage.index - 1)
+    ).first()
+    _drop_stage_episodes(session, run, stage.index)
+    stage.state, stage.started_at = StageState.running, utcnow()
+    session.add(stage)
+    schedule = RunSchedule.of(run)
+    return StageSpec(
+        scenario=run.scenario,
+        reward_code=approval_of(session, proposal.id).final_code,
+        cell=proposal.curriculum_cell,
+        episodes=min(run.stage_episodes, run.total_episodes - run.episodes_done),
+        first_episode=run.episodes_done,
+        seed=schedule.stage_seed(run.seed, stage.index),
+        checkpoint_out=checkpoint_path(run.id, stage.index),
+        **schedule.stage_fields(run.algorithm, stage.index, Path(previous.path) if previous else None),
+    )
 
 
 def episode_sink(run_id: int, stage_index: int, eps: float):
@@ -150,6 +163,17 @@ def _reward_failed(run_id: int, stage_id: int, exc: Exception, code: str) -> Non
         events.record(session, run_id, "proposal", {"proposal_id": retry.id, "status": retry.status})
         set_state(session, run, RunState.awaiting_review, error=f"{message}\n\n{trace}")
     events.announce(run_id)
+
+
+def _give_up(session: Session, run: Run, stage: Stage, limit: int) -> None:
+    """The stage lost its worker `limit` times: the run fails with the reason instead of a next attempt."""
+    reason = (
+        f"stage {stage.index} failed: its worker was lost {stage.attempts - 1} times (crashed or killed each time; "
+        f"limit LEARNINGFLOW_STAGE_MAX_ATTEMPTS={limit}); see the worker logs"
+    )
+    stage.state, stage.error = StageState.failed, reason
+    session.add(stage)
+    set_state(session, run, RunState.failed, error=reason)
 
 
 def _stage_failed(run_id: int, stage_id: int, exc: Exception) -> None:
