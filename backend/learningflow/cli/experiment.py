@@ -5,32 +5,35 @@ from __future__ import annotations
 
 import os
 import subprocess
-from enum import StrEnum
 from pathlib import Path
 from typing import Annotated
 
 import typer
 from rich.console import Console
 
-from learningflow.cli.experiment_view import SEEDS_HELP, follow_experiment, print_experiment, spec_from_options
-from learningflow.rl.schedule import REWARD_INTERVAL, STAGE_EPISODES
+from learningflow.cli.experiment_view import (
+    AlgorithmsOpt,
+    EpisodesOpt,
+    EvalEpisodesOpt,
+    EvalSeedOpt,
+    MethodsOpt,
+    NameOpt,
+    PresetOpt,
+    ReviewOpt,
+    RewardOpt,
+    ScenariosOpt,
+    SeedsOpt,
+    StageOpt,
+    follow_experiment,
+    print_experiment,
+    spec_from_options,
+)
+from learningflow.cli.remote import Format
 
 app = typer.Typer(
     help="Experiments: the paper's tables over seeds (scenarios x methods x learners x seeds).", no_args_is_help=True
 )
 console = Console()
-
-
-class Preset(StrEnum):
-    table1 = "table1"
-    table2 = "table2"
-
-
-class Format(StrEnum):
-    html = "html"
-    md = "md"
-    json = "json"
-    pdf = "pdf"
 
 
 def workers(count: int, n_envs: int | None = None) -> list[subprocess.Popen]:
@@ -65,25 +68,18 @@ def follow(experiment_id: int) -> dict:
 
 @app.command()
 def start(
-    preset: Annotated[
-        Preset | None,
-        typer.Option(help="table1: the five methods with PPO; table2: DQN and SAC with and without LearningFlow."),
-    ] = None,
-    seeds: Annotated[str, typer.Option(help=SEEDS_HELP)] = "3",
-    episodes: Annotated[int | None, typer.Option("--episodes", "-n", help="Training episodes per run.")] = None,
-    stage_episodes: Annotated[int, typer.Option(help="Episodes per stage (N_C).")] = STAGE_EPISODES,
-    reward_interval: Annotated[int, typer.Option(help="Episodes between reward revisions (N_R).")] = REWARD_INTERVAL,
-    scenarios: Annotated[str | None, typer.Option(help="Comma list (default: the preset's, or both).")] = None,
-    methods: Annotated[
-        str | None, typer.Option(help="Comma list (default: the preset's, or vanilla and learningflow).")
-    ] = None,
-    algorithms: Annotated[str | None, typer.Option(help="Comma list (default: the preset's, or ppo).")] = None,
-    eval_episodes: Annotated[int, typer.Option(help="Evaluation episodes per cell (the paper: 100).")] = 100,
-    eval_seed: Annotated[
-        int | None, typer.Option(help="First evaluation seed (default far above any training seed).")
-    ] = None,
-    review: Annotated[str, typer.Option(help="auto, or manual: a person reviews the agents' runs.")] = "auto",
-    name: Annotated[str, typer.Option(help="Experiment name shown in the dashboard.")] = "",
+    preset: PresetOpt = None,
+    seeds: SeedsOpt = "3",
+    episodes: EpisodesOpt = None,
+    stage_episodes: StageOpt = None,
+    reward_interval: RewardOpt = None,
+    scenarios: ScenariosOpt = None,
+    methods: MethodsOpt = None,
+    algorithms: AlgorithmsOpt = None,
+    eval_episodes: EvalEpisodesOpt = None,
+    eval_seed: EvalSeedOpt = None,
+    review: ReviewOpt = None,
+    name: NameOpt = None,
     local: Annotated[
         int,
         typer.Option(
@@ -93,6 +89,7 @@ def start(
     detach: Annotated[bool, typer.Option(help="Print the id and return; the workers go on.")] = False,
 ) -> None:
     """Create an experiment (one ordinary, auto-approved run per grid point), queue its runs, follow them."""
+    body = spec_from_options(locals())
     from pydantic import ValidationError
 
     from learningflow.cli.embedded import migrate
@@ -101,20 +98,6 @@ def start(
     from learningflow.queue import CeleryDispatcher
     from learningflow.schemas import ExperimentCreate
 
-    body = spec_from_options(
-        preset=preset,
-        seeds=seeds,
-        total_episodes=episodes,
-        stage_episodes=stage_episodes,
-        reward_interval=reward_interval,
-        scenarios=scenarios,
-        methods=methods,
-        algorithms=algorithms,
-        eval_episodes=eval_episodes,
-        eval_seed=eval_seed,
-        review=review,
-        name=name,
-    )
     try:
         spec = ExperimentCreate.model_validate(body)
     except ValidationError as exc:

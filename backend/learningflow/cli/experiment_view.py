@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Annotated
 
 import typer
 from rich.console import Console
@@ -13,8 +14,27 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
+# The grid options of `experiment start` (local and remote): left out, the preset's or the server's defaults apply.
+PresetOpt = Annotated[
+    str | None,
+    typer.Option(help="table1: the five methods with PPO; table2: DQN and SAC with and without LearningFlow."),
+]
+SeedsOpt = Annotated[
+    str,
+    typer.Option(help="Training seeds: a count N (seeds 0 .. N-1) or a comma list (7,8,9; '7,' is the one seed 7)."),
+]
+EpisodesOpt = Annotated[int | None, typer.Option("--episodes", "-n", help="Training episodes per run (default 1000).")]
+StageOpt = Annotated[int | None, typer.Option(help="Episodes per stage (N_C, default 100).")]
+RewardOpt = Annotated[int | None, typer.Option(help="Episodes between reward revisions (N_R, default 1000).")]
+ScenariosOpt = Annotated[str | None, typer.Option(help="Comma list (default: the preset's, or both).")]
+MethodsOpt = Annotated[str | None, typer.Option(help="Comma list (default: the preset's, or vanilla,learningflow).")]
+AlgorithmsOpt = Annotated[str | None, typer.Option(help="Comma list (default: the preset's, or ppo).")]
+EvalEpisodesOpt = Annotated[int | None, typer.Option(help="Evaluation episodes per cell (default 100, as the paper).")]
+EvalSeedOpt = Annotated[int | None, typer.Option(help="First evaluation seed (default: far above any training seed).")]
+ReviewOpt = Annotated[str | None, typer.Option(help="auto (default), or manual: a person reviews the agents' runs.")]
+NameOpt = Annotated[str | None, typer.Option(help="Experiment name shown in the dashboard.")]
+
 HALTED = ("done", "stopped", "paused", "awaiting review")  # the progress bar stops following here
-SEEDS_HELP = "Training seeds: a count N (seeds 0 .. N-1) or a comma list (e.g. 7,8,9; a single seed 7 is '7,')."
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -25,7 +45,9 @@ def parse_seeds(text: str) -> list[int]:
     seeds = [w for w in words if w]
     bad = [w for w in seeds if not w.isdigit()]
     if bad or not seeds:
-        raise typer.BadParameter(f"not a seed count or list: {text!r}; {SEEDS_HELP}", param_hint="--seeds")
+        raise typer.BadParameter(
+            f"not a seed count or list: {text!r}; give a count N or seeds like 7,8,9", param_hint="--seeds"
+        )
     return [int(w) for w in seeds]
 
 
@@ -33,17 +55,20 @@ def _names(text: str | None) -> list[str] | None:
     return [w.strip() for w in text.split(",") if w.strip()] if text else None
 
 
-def spec_from_options(**options) -> dict:
-    """The ExperimentCreate body from CLI options: lists from comma text, seeds from a count or list, and
-    only what was given (the rest takes the preset's or the defaults)."""
-    body = {k: v for k, v in options.items() if v is not None}
+GRID_OPTIONS = ("preset", "seeds", "episodes", "stage_episodes", "reward_interval", "scenarios", "methods")
+GRID_OPTIONS += ("algorithms", "eval_episodes", "eval_seed", "review", "name")
+
+
+def spec_from_options(options: dict) -> dict:
+    """The ExperimentCreate body from a command's options (its `locals()`): the grid options given, lists from
+    comma text, seeds from a count or a list, `episodes` as total_episodes; the rest takes the defaults."""
+    given = {k: options[k] for k in GRID_OPTIONS if options.get(k) is not None}
+    body = {("total_episodes" if k == "episodes" else k): v for k, v in given.items()}
     for key in ("scenarios", "methods", "algorithms"):
         if key in body:
             body[key] = _names(body[key])
     if "seeds" in body:
         body["seeds"] = parse_seeds(body["seeds"])
-    if "preset" in body:
-        body["preset"] = str(body["preset"])
     return body
 
 

@@ -16,7 +16,23 @@ from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
-from learningflow.cli.experiment_view import SEEDS_HELP, follow_experiment, print_experiment, spec_from_options
+from learningflow.cli.experiment_view import (
+    AlgorithmsOpt,
+    EpisodesOpt,
+    EvalEpisodesOpt,
+    EvalSeedOpt,
+    MethodsOpt,
+    NameOpt,
+    PresetOpt,
+    ReviewOpt,
+    RewardOpt,
+    ScenariosOpt,
+    SeedsOpt,
+    StageOpt,
+    follow_experiment,
+    print_experiment,
+    spec_from_options,
+)
 from learningflow.sim.outcomes import OUTCOMES
 
 DEFAULT_URL = "http://127.0.0.1:8000"
@@ -333,11 +349,15 @@ def report(
     ] = None,
 ) -> None:
     """Download a run's report and write it to a file."""
-    target = output or Path(f"learningflow-run-{run}.{format.value}")
+    _download(ctx, f"/runs/{run}/report.{format.value}", output or Path(f"learningflow-run-{run}.{format.value}"))
+
+
+def _download(ctx: typer.Context, path: str, target: Path) -> None:
+    """GET `path` and write the body to `target` (its folder must exist)."""
     if not target.parent.is_dir():
         _fail(f"directory {target.parent} does not exist; create it or choose another --output")
     try:
-        response = _remote(ctx).request("GET", f"/runs/{run}/report.{format.value}", "read reports")
+        response = _remote(ctx).request("GET", path, "read reports")
     except RemoteError as exc:
         _fail(str(exc))
     target.write_bytes(response.content)
@@ -354,35 +374,22 @@ app.add_typer(experiment_app, name="experiment")
 @experiment_app.command("start")
 def experiment_start(
     ctx: typer.Context,
-    preset: Annotated[str | None, typer.Option(help="table1 or table2 (the paper's tables).")] = None,
-    seeds: Annotated[str, typer.Option(help=SEEDS_HELP)] = "3",
-    episodes: Annotated[int | None, typer.Option("--episodes", "-n", help="Training episodes per run.")] = None,
-    stage_episodes: Annotated[int | None, typer.Option(help="Episodes per stage (N_C).")] = None,
-    reward_interval: Annotated[int | None, typer.Option(help="Episodes between reward revisions (N_R).")] = None,
-    scenarios: Annotated[str | None, typer.Option(help="Comma list (default: the preset's).")] = None,
-    methods: Annotated[str | None, typer.Option(help="Comma list (default: the preset's).")] = None,
-    algorithms: Annotated[str | None, typer.Option(help="Comma list (default: the preset's).")] = None,
-    eval_episodes: Annotated[int | None, typer.Option(help="Evaluation episodes per cell (default 100).")] = None,
-    eval_seed: Annotated[int | None, typer.Option(help="First evaluation seed.")] = None,
-    review: Annotated[str | None, typer.Option(help="auto, or manual: a person reviews the agents' runs.")] = None,
-    name: Annotated[str | None, typer.Option(help="Experiment name.")] = None,
+    preset: PresetOpt = None,
+    seeds: SeedsOpt = "3",
+    episodes: EpisodesOpt = None,
+    stage_episodes: StageOpt = None,
+    reward_interval: RewardOpt = None,
+    scenarios: ScenariosOpt = None,
+    methods: MethodsOpt = None,
+    algorithms: AlgorithmsOpt = None,
+    eval_episodes: EvalEpisodesOpt = None,
+    eval_seed: EvalSeedOpt = None,
+    review: ReviewOpt = None,
+    name: NameOpt = None,
     follow: Annotated[bool, typer.Option(help="Show a progress bar until it is done (Ctrl-C detaches).")] = True,
 ) -> None:
     """Start an experiment (POST /api/experiments) and print its id; the server's workers train its runs."""
-    body = spec_from_options(
-        preset=preset,
-        seeds=seeds,
-        total_episodes=episodes,
-        stage_episodes=stage_episodes,
-        reward_interval=reward_interval,
-        scenarios=scenarios,
-        methods=methods,
-        algorithms=algorithms,
-        eval_episodes=eval_episodes,
-        eval_seed=eval_seed,
-        review=review,
-        name=name,
-    )
+    body = spec_from_options(locals())
     e = _call(ctx, "POST", "/api/experiments", "start experiments", json=body)
     typer.echo(e["id"])
     err.print(f"started experiment {e['id']} {e['name']!r}: {e['runs']} runs", markup=False, highlight=False)
@@ -409,12 +416,5 @@ def experiment_report(
     output: Annotated[Path | None, typer.Option(help="File (default: learningflow-experiment-ID.FORMAT).")] = None,
 ) -> None:
     """Download an experiment's report and write it to a file."""
-    target = output or Path(f"learningflow-experiment-{experiment}.{format.value}")
-    if not target.parent.is_dir():
-        _fail(f"directory {target.parent} does not exist; create it or choose another --output")
-    try:
-        response = _remote(ctx).request("GET", f"/experiments/{experiment}/report.{format.value}", "read reports")
-    except RemoteError as exc:
-        _fail(str(exc))
-    target.write_bytes(response.content)
-    out.print(f"wrote {target} ({len(response.content)} bytes)", markup=False, highlight=False)
+    default = Path(f"learningflow-experiment-{experiment}.{format.value}")
+    _download(ctx, f"/experiments/{experiment}/report.{format.value}", output or default)

@@ -50,6 +50,12 @@ class RunResult:
         return (self.scenario, self.method, self.algorithm)
 
 
+def _alone(mean: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """One seed: the value, and no interval (NaN bounds)."""
+    nan = np.full_like(mean, np.nan)
+    return mean, nan, nan
+
+
 @cache
 def t_quantile(dof: int) -> float:
     """Student's t quantile of the two-sided CONFIDENCE interval."""
@@ -58,11 +64,9 @@ def t_quantile(dof: int) -> float:
 
 def interval(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mean and 95% t-interval along the last axis (n seeds); n = 1 gives no interval (NaN bounds)."""
-    n = values.shape[-1]
-    mean = values.mean(axis=-1)
+    n, mean = values.shape[-1], values.mean(axis=-1)
     if n < 2:
-        nan = np.full_like(mean, np.nan)
-        return mean, nan, nan
+        return _alone(mean)
     sem = values.std(axis=-1, ddof=1) / np.sqrt(n)
     half = t_quantile(n - 1) * sem  # sem 0 (identical seeds): a zero-width interval
     return mean, np.clip(mean - half, 0.0, 100.0), np.clip(mean + half, 0.0, 100.0)
@@ -70,11 +74,9 @@ def interval(values: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
 
 def paired_interval(diffs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Mean paired difference and its bootstrap 95% interval along the last axis (n seeds)."""
-    n = diffs.shape[-1]
-    mean = diffs.mean(axis=-1)
+    n, mean = diffs.shape[-1], diffs.mean(axis=-1)
     if n < 2:
-        nan = np.full_like(mean, np.nan)
-        return mean, nan, nan
+        return _alone(mean)
     if np.all(diffs == diffs[..., :1]):  # every resample is the same: the interval is the value itself
         return mean, mean.copy(), mean.copy()
     res = stats.bootstrap(
