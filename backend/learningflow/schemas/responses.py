@@ -362,6 +362,7 @@ class ExperimentDetail(BaseModel):
     table: dict[str, Any]
     curves: list[dict[str, Any]]
     curricula: list[dict[str, Any]]
+    success_target: float = Field(description="% success on the target mix that counts for sample efficiency")
 
 
 class ExperimentControlResult(BaseModel):
