@@ -115,6 +115,8 @@ def test_tiny_experiment_trains_evaluates_and_fills_the_table(sqlite_stack, seco
     assert md.status_code == 200 and "## Table I" in md.text and "| Merging | LearningFlow | PPO | 2 |" in md.text
     html = stack.http.get(f"/experiments/{eid}/report.html").text
     assert "Plotly" in html and 'id="table-one"' in html and "<script src=" not in html  # self-contained
+    pdf = stack.http.get(f"/experiments/{eid}/report.pdf", timeout=120)
+    assert pdf.status_code == 200 and pdf.content.startswith(b"%PDF")
     exported = stack.http.get(f"/experiments/{eid}/report.json").json()
     assert exported == stack.http.get(f"/api/experiments/{eid}").json()  # the response model drops no key
     listed = stack.http.get("/api/experiments").json()
