@@ -3,6 +3,9 @@
 from __future__ import annotations
 
 import io
+import json
+import os
+import pickle
 import subprocess
 import sys
 import zipfile
@@ -140,3 +143,63 @@ def test_stage_without_learner_settings_continues_the_checkpoint_learner(tmp_pat
     follow = spec(tmp_path / "s1.zip", ckpt_in=s0.checkpoint, episodes=1, seed=8)
     follow.algo = None  # e.g. the reward ranker's short evaluation, which does not know the run's learner
     assert train_stage(follow, lambda b: None).state.algorithm == "dqn"
+
+
+def _rewrite(src: Path, dst: Path, change) -> None:
+    """Copy a checkpoint zip member by member, `change(name, data)` deciding each (None drops it)."""
+    with zipfile.ZipFile(src) as zin, zipfile.ZipFile(dst, "w") as zout:
+        for name in zin.namelist():
+            data = change(name, zin.read(name))
+            if data is not None:
+                zout.writestr(name, data)
+
+
+class _Plant:
+    """A pickle that runs a command when loaded: what a crafted checkpoint would carry."""
+
+    def __init__(self, marker: Path):
+        self.marker = marker
+
+    def __reduce__(self):
+        return (os.system, (f"touch {self.marker}",))
+
+
+def test_a_crafted_pickle_in_an_old_checkpoint_is_never_loaded(tmp_path):
+    good = train_stage(spec(tmp_path / "s0.zip", episodes=1), lambda b: None)
+    marker, crafted = tmp_path / "pwned", tmp_path / "crafted.zip"
+
+    def as_version_1(name, data):
+        if name == "state.json":
+            return json.dumps({**json.loads(data), "version": 1})
+        return None if name in ("manifest.json", "rng.json") else data
+
+    _rewrite(good.checkpoint, crafted, as_version_1)
+    with zipfile.ZipFile(crafted, "a") as zf:
+        zf.writestr("rng.pkl", pickle.dumps(_Plant(marker)))
+    ckpt = read_checkpoint(crafted)
+    assert ckpt.rng == {} and not marker.exists()  # version 1: the RNG pickle is not read at all
+    again = train_stage(spec(tmp_path / "s1.zip", ckpt_in=crafted, episodes=1, seed=8), lambda b: None)
+    assert not marker.exists() and read_checkpoint(again.checkpoint).state.version == 2  # rewritten as JSON
+    with zipfile.ZipFile(again.checkpoint) as zf:
+        assert not any(name.endswith(".pkl") for name in zf.namelist() if name != "replay_buffer.pkl")
+
+
+@pytest.mark.parametrize("tamper", ["changed", "unlisted", "no_manifest"])
+def test_a_checkpoint_that_does_not_match_its_manifest_is_refused(tmp_path, tamper):
+    good = train_stage(spec(tmp_path / "s0.zip", episodes=1), lambda b: None)
+    bad = tmp_path / "bad.zip"
+
+    def change(name, data):
+        if tamper == "changed" and name == "rng.json":
+            return data.replace(b'"pos": ', b'"pos": 1')
+        if tamper == "no_manifest" and name == "manifest.json":
+            return None
+        return data
+
+    _rewrite(good.checkpoint, bad, change)
+    if tamper == "unlisted":
+        with zipfile.ZipFile(bad, "a") as zf:
+            zf.writestr("extra.pkl", b"\x80\x04N.")
+    with pytest.raises(CheckpointError, match="manifest|SHA-256") as info:
+        read_checkpoint(bad)
+    assert str(bad) in str(info.value) and "retrain" in str(info.value)

@@ -1,11 +1,14 @@
 """Checkpoints: one zip holding the SB3 model (policy + optimizer), replay buffer, RNG states, counters.
 
 Written to a temporary file, fsynced and renamed, so a crash never leaves half a checkpoint;
-an unreadable file raises CheckpointError and touches nothing else.
+an unreadable file raises CheckpointError and touches nothing else. Our own parts are JSON (counters, RNG
+states), never a pickle; `manifest.json` holds the SHA-256 of every member and a member that does not match
+is refused. Version 1 files kept the RNG states as a pickle: it is not read (their RNG is not restored).
 """
 
 from __future__ import annotations
 
+import base64
 import hashlib
 import io
 import json
@@ -20,7 +23,8 @@ import numpy as np
 import torch
 
 FORMAT = "learningflow-checkpoint"
-VERSION = 1
+VERSION = 2  # 2: RNG states as JSON and a manifest of member hashes (1: rng.pkl, no manifest)
+MANIFEST = "manifest.json"
 
 
 class CheckpointError(RuntimeError):
@@ -51,18 +55,22 @@ class Checkpoint:
 
 
 def capture_rng(model) -> dict:
+    """The global RNG states (torch, numpy, random) and the learner's action-space RNG, as JSON types."""
+    kind, keys, pos, has_gauss, cached_gaussian = np.random.get_state()
+    version, internal, gauss_next = random.getstate()
     return {
-        "torch": torch.get_rng_state(),
-        "numpy": np.random.get_state(),
-        "random": random.getstate(),
-        "action_space": model.action_space.np_random.bit_generator.state,
+        "torch": base64.b64encode(torch.get_rng_state().numpy().tobytes()).decode("ascii"),
+        "numpy": {"kind": kind, "keys": keys.tolist(), "pos": pos, "has_gauss": has_gauss, "gauss": cached_gaussian},
+        "random": {"version": version, "internal": list(internal), "gauss_next": gauss_next},
+        "action_space": model.action_space.np_random.bit_generator.state,  # a dict of ints (PCG64)
     }
 
 
 def restore_rng(model, rng: dict) -> None:
-    torch.set_rng_state(rng["torch"])
-    np.random.set_state(rng["numpy"])
-    random.setstate(rng["random"])
+    torch.set_rng_state(torch.frombuffer(bytearray(base64.b64decode(rng["torch"])), dtype=torch.uint8))
+    n, r = rng["numpy"], rng["random"]
+    np.random.set_state((n["kind"], np.array(n["keys"], dtype=np.uint32), n["pos"], n["has_gauss"], n["gauss"]))
+    random.setstate((r["version"], tuple(r["internal"]), r["gauss_next"]))
     model.action_space.np_random.bit_generator.state = rng["action_space"]
 
 
@@ -73,14 +81,18 @@ def save_checkpoint(model, state: TrainState, path: Path) -> str:
     model.save(model_bytes)
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
+        members = {
+            "state.json": json.dumps({**asdict(state), "format": FORMAT, "version": VERSION}, indent=1).encode(),
+            "model.zip": model_bytes.getvalue(),
+            "rng.json": json.dumps(capture_rng(model)).encode(),
+        }
+        if getattr(model, "replay_buffer", None) is not None:  # SB3 saves its buffers as a pickle too
+            members["replay_buffer.pkl"] = pickle.dumps(model.replay_buffer)
+        manifest = {name: hashlib.sha256(data).hexdigest() for name, data in members.items()}
         with zipfile.ZipFile(tmp, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-            zf.writestr("state.json", json.dumps(asdict(state), indent=1))
-            zf.writestr("model.zip", model_bytes.getvalue())
-            zf.writestr("rng.pkl", pickle.dumps(capture_rng(model)))
-            if getattr(model, "replay_buffer", None) is not None:
-                buf = io.BytesIO()
-                pickle.dump(model.replay_buffer, buf)
-                zf.writestr("replay_buffer.pkl", buf.getvalue())
+            for name, data in members.items():
+                zf.writestr(name, data)
+            zf.writestr(MANIFEST, json.dumps(manifest, indent=1))
         with open(tmp, "rb") as fh:
             digest = hashlib.file_digest(fh, "sha256").hexdigest()
             os.fsync(fh.fileno())
@@ -105,8 +117,11 @@ def read_checkpoint(path: Path) -> Checkpoint:
             state = TrainState(**json.loads(zf.read("state.json")))
             if state.format != FORMAT or state.version > VERSION:
                 raise CheckpointError(f"{path} has format {state.format} v{state.version}; this build reads v{VERSION}")
-            replay = zf.read("replay_buffer.pkl") if "replay_buffer.pkl" in names else None
-            return Checkpoint(state, zf.read("model.zip"), pickle.loads(zf.read("rng.pkl")), replay)
+            if state.version < 2:  # its RNG states are a pickle: never unpickled, the RNG starts afresh
+                replay = zf.read("replay_buffer.pkl") if "replay_buffer.pkl" in names else None
+                return Checkpoint(state, zf.read("model.zip"), {}, replay)
+            data = _verified(zf, names, path)
+            return Checkpoint(state, data["model.zip"], json.loads(data["rng.json"]), data.get("replay_buffer.pkl"))
     except CheckpointError:
         raise
     except Exception as exc:  # truncated, corrupt or foreign file
@@ -114,6 +129,23 @@ def read_checkpoint(path: Path) -> Checkpoint:
             f"checkpoint {path} cannot be read ({type(exc).__name__}: {exc}); "
             "it is corrupt or not a checkpoint; rerun the stage that writes it"
         ) from exc
+
+
+def _verified(zf: zipfile.ZipFile, names: set[str], path: Path) -> dict[str, bytes]:
+    """Every member the manifest lists, checked against its SHA-256; a missing, extra or changed one is refused."""
+    if MANIFEST not in names:
+        raise CheckpointError(f"checkpoint {path} has no {MANIFEST}: it was not written by LearningFlow; retrain it")
+    manifest = json.loads(zf.read(MANIFEST))
+    extra = names - set(manifest) - {MANIFEST}
+    if extra or not {"state.json", "model.zip", "rng.json"} <= set(manifest):
+        raise CheckpointError(f"checkpoint {path} does not match its manifest (members {sorted(names)}); retrain it")
+    data = {}
+    for name, digest in manifest.items():
+        blob = zf.read(name)
+        if hashlib.sha256(blob).hexdigest() != digest:
+            raise CheckpointError(f"checkpoint {path}: {name} does not match its SHA-256 in {MANIFEST}; retrain it")
+        data[name] = blob
+    return data
 
 
 def load_model(ckpt: Checkpoint, algo_class, env, path: Path):
