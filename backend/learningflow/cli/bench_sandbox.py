@@ -18,9 +18,9 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
-from rich.console import Console
 from rich.table import Table
 
+from learningflow.cli import consoles
 from learningflow.reward import check_reward, compile_reward
 from learningflow.reward.program import compile_reward as _compile  # for cache_clear
 from learningflow.reward.states import recorded_states
@@ -150,7 +150,7 @@ def run(json_output: bool) -> dict:
             f"{r['overhead_us']:.2f}",
             f"{r['overhead_median_us']:.2f}",
         )
-    console = Console(highlight=False)
+    console = consoles.console(highlight=False)
     console.print(table)
     console.print(
         f"target < {TARGET_US:g} us added per call: "

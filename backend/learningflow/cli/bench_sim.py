@@ -185,8 +185,9 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
 
 
 def print_table(out: dict) -> None:
-    from rich.console import Console
     from rich.table import Table
+
+    from learningflow.cli.consoles import console
 
     table = Table(title=f"bench sim ({out['cell']}, {out['rounds']} x {out['steps_per_round']} steps interleaved)")
     table.add_column("metric")
@@ -194,7 +195,7 @@ def print_table(out: dict) -> None:
     for k, v in out.items():
         if k not in ("cell", "rounds", "steps_per_round"):
             table.add_row(k, f"{v:.3f}" if isinstance(v, float) else str(v))
-    Console().print(table)
+    console().print(table)
 
 
 def run(json_output: bool = False, rounds: int = 16, steps: int = 12) -> dict:

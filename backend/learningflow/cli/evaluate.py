@@ -7,9 +7,9 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 from rich.table import Table
 
+from learningflow.cli.consoles import console
 from learningflow.rl.checkpoint import CheckpointError
 from learningflow.rl.evaluation import EvalMatrix, evaluate_matrix
 from learningflow.sim.curriculum import DENSITIES
@@ -118,13 +118,13 @@ def evaluate(
     except ValueError as exc:
         typer.echo(f"error: {exc}", err=True)
         raise typer.Exit(2) from None
-    console = Console()
-    console.print(matrix_table(matrix))
-    console.print(
+    out = console()
+    out.print(matrix_table(matrix))
+    out.print(
         f"{sum(c.episodes for c in matrix.cells)} episodes in {matrix.seconds:.1f} s "
         f"({matrix.episodes_per_second:.2f} episodes/s)"
     )
     if run_id is not None:
-        console.print(f"stored as evaluation {store_evaluation(run_id, matrix)} of run {run_id}")
+        out.print(f"stored as evaluation {store_evaluation(run_id, matrix)} of run {run_id}")
     if json_output:
         print(json.dumps(matrix.to_dict()))

@@ -9,8 +9,8 @@ from pathlib import Path
 from typing import Annotated
 
 import typer
-from rich.console import Console
 
+from learningflow.cli import consoles
 from learningflow.cli.experiment_view import (
     AlgorithmsOpt,
     EpisodesOpt,
@@ -33,7 +33,7 @@ from learningflow.cli.remote import Format
 app = typer.Typer(
     help="Experiments: the paper's tables over seeds (scenarios x methods x learners x seeds).", no_args_is_help=True
 )
-console = Console()
+console = consoles.console()
 
 
 def workers(count: int, n_envs: int | None = None) -> list[subprocess.Popen]:

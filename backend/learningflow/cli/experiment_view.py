@@ -14,6 +14,8 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from rich.table import Table
 from rich.text import Text
 
+from learningflow.cli import consoles
+
 # The grid options of `experiment start` (local and remote): left out, the preset's or the server's defaults apply.
 PresetOpt = Annotated[
     str | None,
@@ -75,7 +77,7 @@ def spec_from_options(options: dict) -> dict:
 def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Console | None = None) -> dict:
     """A progress bar over every run's episodes (and its evaluation) from `read()` (an ExperimentDetail), until
     the experiment is done or stopped, or halts for a person (paused, awaiting review); returns the last read."""
-    console = console or Console(stderr=True)
+    console = console or consoles.console(stderr=True)
     data = read()
     total = len(data["runs"]) * (data["experiment"]["spec"]["total_episodes"] + 1)  # + 1: its evaluation
     columns = (

@@ -11,11 +11,11 @@ from typing import Annotated, NoReturn
 
 import httpx
 import typer
-from rich.console import Console
 from rich.markup import escape
 from rich.table import Table
 from rich.text import Text
 
+from learningflow.cli import consoles
 from learningflow.cli.experiment_view import (
     AlgorithmsOpt,
     EpisodesOpt,
@@ -47,8 +47,8 @@ app = typer.Typer(
     "proposals, download reports. Set LEARNINGFLOW_URL and LEARNINGFLOW_TOKEN (or pass --url / --token).",
     no_args_is_help=True,
 )
-out = Console()
-err = Console(stderr=True)
+out = consoles.console()
+err = consoles.console(stderr=True)
 
 
 class RemoteError(Exception):

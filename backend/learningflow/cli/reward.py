@@ -9,6 +9,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
+from learningflow.cli import consoles
 from learningflow.reward import RewardCheckReport, SandboxEnvironmentError, check_reward
 from learningflow.reward.states import DEFAULT_N_STATES, DEFAULT_SEED, recorded_states
 
@@ -35,7 +36,7 @@ def check(
     json_output: Annotated[bool, typer.Option("--json", help="Print the report as one JSON line.")] = False,
 ) -> None:
     """Validate, dry-run and size up FILE exactly as the pipeline does; exit 1 if rejected."""
-    console = Console(stderr=False, highlight=False)
+    console = consoles.console(highlight=False)
     try:
         states = recorded_states(scenario, n_states, seed)
         report = check_reward(file.read_text(), scenario, states)

@@ -11,9 +11,9 @@ import time
 from collections import Counter, deque
 
 import typer
-from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
+from learningflow.cli import consoles
 from learningflow.rl.presets import METHODS
 from learningflow.rl.schedule import REWARD_INTERVAL, SEED_STRIDE, STAGE_EPISODES, TOTAL_EPISODES
 from learningflow.rl.settings import ALGORITHMS, EpsSchedule
@@ -130,7 +130,7 @@ def train(
         except BaseException as exc:  # reported below; the run row holds the state and error
             failure.append(exc)
 
-    console = Console()
+    console = consoles.console()
     started = time.monotonic()
     worker = threading.Thread(target=work, name=f"run{run_id}", daemon=True)
     worker.start()
