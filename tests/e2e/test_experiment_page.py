@@ -53,6 +53,9 @@ def test_create_an_experiment_from_the_form_and_watch_it_fill_the_table(browser,
     expect(page.locator("#experiment-runs [data-field=state]")).to_have_text(["done"] * 4)
     expect(page.locator("body")).to_have_attribute("data-charts-rendered", "true", timeout=30_000)
     assert page.locator("#curricula tbody tr").count() == 2  # the two learningflow runs' choices
+    assert page.locator("#experiment-curves .modebar-btn").count() > 0  # the toolbar is there ...
+    cloud = "#experiment-curves .modebar-btn[data-title*='Chart Studio'], .modebar-btn[data-title*='cloud' i]"
+    assert page.locator(cloud).count() == 0  # ... without cloud actions
     shoot(page, "experiment.png")
 
     page.goto(sqlite_stack.base_url + "/experiments")

@@ -68,7 +68,8 @@
     }, extra || {});
   }
 
-  const CONFIG = { responsive: true, displaylogo: false };
+  // No cloud actions in the toolbar: nothing on these pages is sent anywhere.
+  const CONFIG = { responsive: true, displaylogo: false, showSendToCloud: false, showEditInChartStudio: false };
 
   function draw(s, ids) {
     if (!window.Plotly || s.bin.length === 0) return false;
