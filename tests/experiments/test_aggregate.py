@@ -46,7 +46,7 @@ def test_means_and_t_intervals_over_seeds():
     half = T_975[2] * 10 / math.sqrt(3)  # sd of 50, 60, 70 is 10
     assert cell["mean"] == 60.0
     assert cell["low"] == pytest.approx(60 - half, abs=0.01) and cell["high"] == pytest.approx(60 + half, abs=0.01)
-    assert row_of(table["rows"], "vanilla")["seeds"] == [0, 1, 2] and table["mean_ci"].startswith("mean over seeds")
+    assert row_of(table["rows"], "vanilla")["seeds"] == [0, 1, 2] and table["mean_ci"].startswith("Mean over seeds")
 
 
 def test_interval_is_clipped_to_percentages_and_zero_wide_for_identical_seeds():

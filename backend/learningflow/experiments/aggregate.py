@@ -21,9 +21,9 @@ CONFIDENCE = 0.95
 BOOTSTRAP_RESAMPLES = 1999  # enough for a 95% percentile interval; keeps a 1,000-run table well under 0.5 s
 BOOTSTRAP_SEED = 0  # the same table every time it is built
 SUCCESS_TARGET = 80.0  # % success on the target mix that counts as "learned" (sample efficiency)
-MEAN_CI = "mean over seeds, 95% CI by Student's t with n-1 degrees of freedom (the seeds' spread), clipped to 0-100"
+MEAN_CI = "Mean over seeds, 95% CI by Student's t with n-1 degrees of freedom (the seeds' spread), clipped to 0-100"
 DIFF_CI = (
-    f"mean paired difference (same seed) against {BASELINE_METHOD}, 95% bootstrap percentile CI over seeds "
+    f"Mean paired difference (same seed) against {BASELINE_METHOD}, 95% bootstrap percentile CI over seeds "
     f"({BOOTSTRAP_RESAMPLES} resamples)"
 )
 HIGHER_IS_BETTER = {"success": True, "collision": False, "timeout": False}
