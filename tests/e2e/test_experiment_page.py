@@ -10,7 +10,7 @@ from playwright.sync_api import expect
 
 from tests.e2e.test_review_actions import shoot
 
-pytestmark = pytest.mark.browser
+pytestmark = [pytest.mark.browser, pytest.mark.slow]  # 2-3 min of training and evaluation: run with -m slow
 
 
 def test_create_an_experiment_from_the_form_and_watch_it_fill_the_table(browser, sqlite_stack):

@@ -123,6 +123,7 @@ def test_tiny_experiment_trains_evaluates_and_fills_the_table(sqlite_stack, seco
     assert next(e for e in listed if e["id"] == eid)["evaluated"] == 4
 
 
+@pytest.mark.slow  # trains until every run reached a stage boundary twice
 def test_experiment_pauses_resumes_and_stops_as_a_whole(sqlite_stack):
     stack = sqlite_stack
     body = {**TINY, "name": "controls", "total_episodes": 400, "stage_episodes": 2, "methods": ["learningflow"]}
