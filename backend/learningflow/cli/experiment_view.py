@@ -36,7 +36,8 @@ EvalSeedOpt = Annotated[int | None, typer.Option(help="First evaluation seed (de
 ReviewOpt = Annotated[str | None, typer.Option(help="auto (default), or manual: a person reviews the agents' runs.")]
 NameOpt = Annotated[str | None, typer.Option(help="Experiment name shown in the dashboard.")]
 
-HALTED = ("done", "stopped", "paused", "awaiting review")  # the progress bar stops following here
+SETTLED = ("done", "stopped")  # the progress bar stops following here, or at a WAITING state seen twice in a row
+WAITING = ("paused", "awaiting review")
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -91,13 +92,15 @@ def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Co
     )
     with Progress(*columns, console=console) as progress:
         task = progress.add_task("", total=total, id=data["experiment"]["id"], status="", runs="")
+        halted = False
         while True:
             e = data["experiment"]
             done = sum(r["episodes_done"] + r["evaluated"] for r in data["runs"])
             runs_text = f"runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
             progress.update(task, completed=done, status=e["status"], runs=runs_text)
-            if e["status"] in HALTED:
+            if e["status"] in SETTLED or (e["status"] in WAITING and halted):
                 return data
+            halted = e["status"] in WAITING  # a person's turn only if it lasts: an auto run passes through it
             time.sleep(poll_s)
             data = read()
 
