@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from learningflow.cli import bench, embedded, evaluate, experiment, remote, reward, train, users
+from learningflow.cli import bench, embedded, evaluate, experiment, remote, remote_experiment, reward, train, users
 from learningflow.rl.schedule import DEMO_REWARD_INTERVAL, DEMO_STAGE_EPISODES, DEMO_TOTAL_EPISODES
 
 app = typer.Typer(help="LearningFlow Studio: human-in-the-loop training of driving policies.", no_args_is_help=True)
@@ -13,6 +13,7 @@ app.command(name="train")(train.train)
 app.command(name="eval")(evaluate.evaluate)
 app.add_typer(users.app, name="users")
 app.add_typer(reward.app, name="reward")
+remote.app.add_typer(remote_experiment.app, name="experiment")
 app.add_typer(remote.app, name="remote")
 app.add_typer(experiment.app, name="experiment")
 

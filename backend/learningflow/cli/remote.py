@@ -16,23 +16,6 @@ from rich.table import Table
 from rich.text import Text
 
 from learningflow.cli import consoles
-from learningflow.cli.experiment_view import (
-    AlgorithmsOpt,
-    EpisodesOpt,
-    EvalEpisodesOpt,
-    EvalSeedOpt,
-    MethodsOpt,
-    NameOpt,
-    PresetOpt,
-    ReviewOpt,
-    RewardOpt,
-    ScenariosOpt,
-    SeedsOpt,
-    StageOpt,
-    follow_experiment,
-    print_experiment,
-    spec_from_options,
-)
 from learningflow.sim.outcomes import OUTCOMES
 
 DEFAULT_URL = "http://127.0.0.1:8000"
@@ -362,59 +345,3 @@ def _download(ctx: typer.Context, path: str, target: Path) -> None:
         _fail(str(exc))
     target.write_bytes(response.content)
     out.print(f"wrote {target} ({len(response.content)} bytes)", markup=False, highlight=False)
-
-
-experiment_app = typer.Typer(
-    help="Experiments on the server: start a grid of runs, follow it, show its table, download its report.",
-    no_args_is_help=True,
-)
-app.add_typer(experiment_app, name="experiment")
-
-
-@experiment_app.command("start")
-def experiment_start(
-    ctx: typer.Context,
-    preset: PresetOpt = None,
-    seeds: SeedsOpt = "3",
-    episodes: EpisodesOpt = None,
-    stage_episodes: StageOpt = None,
-    reward_interval: RewardOpt = None,
-    scenarios: ScenariosOpt = None,
-    methods: MethodsOpt = None,
-    algorithms: AlgorithmsOpt = None,
-    eval_episodes: EvalEpisodesOpt = None,
-    eval_seed: EvalSeedOpt = None,
-    review: ReviewOpt = None,
-    name: NameOpt = None,
-    follow: Annotated[bool, typer.Option(help="Show a progress bar until it is done (Ctrl-C detaches).")] = True,
-) -> None:
-    """Start an experiment (POST /api/experiments) and print its id; the server's workers train its runs."""
-    body = spec_from_options(locals())
-    e = _call(ctx, "POST", "/api/experiments", "start experiments", json=body)
-    typer.echo(e["id"])
-    err.print(f"started experiment {e['id']} {e['name']!r}: {e['runs']} runs", markup=False, highlight=False)
-    if follow:
-        try:
-            print_experiment(
-                out, follow_experiment(lambda: _call(ctx, "GET", f"/api/experiments/{e['id']}", "read experiments"))
-            )
-        except KeyboardInterrupt:
-            err.print("detached: the experiment goes on on the server", markup=False, highlight=False)
-
-
-@experiment_app.command("show")
-def experiment_show(ctx: typer.Context, experiment: Annotated[int, typer.Argument(help="Experiment id.")]) -> None:
-    """Print an experiment's state, its Table I and the differences against vanilla."""
-    print_experiment(out, _call(ctx, "GET", f"/api/experiments/{experiment}", "read experiments"))
-
-
-@experiment_app.command("report")
-def experiment_report(
-    ctx: typer.Context,
-    experiment: Annotated[int, typer.Argument(help="Experiment id.")],
-    format: Annotated[Format, typer.Option("--format", help="html, md, json or pdf.")] = Format.md,
-    output: Annotated[Path | None, typer.Option(help="File (default: learningflow-experiment-ID.FORMAT).")] = None,
-) -> None:
-    """Download an experiment's report and write it to a file."""
-    default = Path(f"learningflow-experiment-{experiment}.{format.value}")
-    _download(ctx, f"/experiments/{experiment}/report.{format.value}", output or default)
