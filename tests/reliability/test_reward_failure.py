@@ -32,7 +32,7 @@ RAISES_LATE = """def reward(state):
 
 def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
     from learningflow import runs
-    from learningflow.schemas import RunCreate
+    from learningflow.schemas import Approve, RunCreate
     from learningflow.store.db import session_scope
     from learningflow.store.models import Episode, Proposal, Stage
 
@@ -56,7 +56,7 @@ def test_reward_raising_in_training_returns_the_run_to_review(data_dir):
         assert state.episodes_done == 0 and state.stages_done == 0
 
     fixed = RAISES_LATE.replace("return 1.0 / 0.0, {}", 'return 1.0, {"late": 1.0}')
-    runs.approve(again.id, "tester", queue, reward_code=fixed)
+    runs.approve(again.id, "tester", queue, Approve(reward_code=fixed))
     runs.run_stage(run.id, 0, queue)
     with session_scope() as session:
         state = runs.get_run(session, run.id)

@@ -35,7 +35,7 @@ def test_bad_method_and_budget_are_clear_errors():
 class Inline:
     """Runs the follow-up work at once in this process (the workflow's Dispatcher protocol)."""
 
-    def plan(self, run_id: int) -> None:
+    def plan(self, run_id: int, delay_s: float = 0.0) -> None:
         from learningflow import runs
 
         runs.plan(run_id, self)

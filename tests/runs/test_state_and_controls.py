@@ -6,7 +6,7 @@ from __future__ import annotations
 import pytest
 from learningflow import runs
 from learningflow.runs.state import at_boundary
-from learningflow.schemas import RunCreate
+from learningflow.schemas import Approve, RunCreate
 from learningflow.sim.scenarios import default_reward_code
 from learningflow.store.db import session_scope
 from learningflow.store.models import (
@@ -134,7 +134,7 @@ def test_a_failing_edit_is_refused_on_its_line_and_loses_nothing(data_dir):
     run_id, proposal_id = _run_waiting(queue)
     broken = "def reward(state):\n    total = 1.0\n    return total +\n"
     with pytest.raises(runs.RejectedEdit) as refused:
-        runs.approve(proposal_id, "dana", queue, reward_code=broken)
+        runs.approve(proposal_id, "dana", queue, Approve(reward_code=broken))
     assert refused.value.status_code == 422
     payload = refused.value.payload()
     assert payload["detail"].startswith("edited reward code is rejected: ")
@@ -149,7 +149,7 @@ def test_an_edit_that_passes_is_what_trains(data_dir):
     queue = RecordingDispatcher()
     run_id, proposal_id = _run_waiting(queue)
     edited = default_reward_code("merging").replace("def reward(state):", "def reward(state):  # reviewer", 1)
-    stage = runs.approve(proposal_id, "dana", queue, reward_code=edited, comment="tidier")
+    stage = runs.approve(proposal_id, "dana", queue, Approve(reward_code=edited, comment="tidier"))
     assert (stage.index, queue.sent[-1]) == (0, ("train", run_id, 0))
     with session_scope() as session:
         decision = session.exec(select(Decision)).one()

@@ -9,8 +9,8 @@ class RecordingDispatcher:
     def __init__(self) -> None:
         self.sent: list[tuple] = []
 
-    def plan(self, run_id: int) -> None:
-        self.sent.append(("plan", run_id))
+    def plan(self, run_id: int, delay_s: float = 0.0) -> None:
+        self.sent.append(("plan", run_id) if not delay_s else ("plan", run_id, delay_s))
 
     def train(self, run_id: int, stage_index: int) -> None:
         self.sent.append(("train", run_id, stage_index))

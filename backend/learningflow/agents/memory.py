@@ -47,11 +47,27 @@ class ReviewerNote:
     """A person's decision on an earlier proposal, fed into the next round's prompt."""
 
     reviewer: str
-    action: str  # approve / edit_approve / reject
+    action: str  # approve / edit_approve / reject / replan
     comment: str
     stage_index: int
     edited: bool = False
     edit_diff: str = ""  # unified diff proposed -> what the reviewer approved, when edited
+    proposed_cell: str = ""
+    chosen_cell: str = ""  # the cell the reviewer trained instead of the proposed one ("" = as proposed)
+    eps: float | None = None  # the stage's eps the reviewer set (None = the schedule's)
+    next_cell: str = ""  # structured feedback: a cell, or easier / harder / same ("" = none)
+    components: dict[str, str] = field(default_factory=dict)  # structured feedback: component -> raise/lower/keep
+
+    @property
+    def structured(self) -> list[str]:
+        """The structured part as plain lines, for the prompts and the rationales that quote it."""
+        lines = [f"trained {self.chosen_cell} instead of the proposed {self.proposed_cell}"] if self.chosen_cell else []
+        if self.eps is not None:
+            lines.append(f"set the stage's eps to {self.eps:g}")
+        if self.next_cell:
+            lines.append(f"next cell: {self.next_cell}")
+        lines += [f"{direction} the {name} component" for name, direction in self.components.items()]
+        return lines
 
 
 @dataclass(frozen=True)

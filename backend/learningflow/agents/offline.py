@@ -6,11 +6,14 @@ decoding and sandbox as any model's.
 
 from __future__ import annotations
 
-from dataclasses import asdict
+from dataclasses import dataclass, field
 
-from learningflow.agents.memory import Memory, RewardVersion
+from learningflow.agents.coefficients import read_coefficients, render_reply
+from learningflow.agents.memory import Memory, RewardVersion, StageSummary
 from learningflow.agents.prompts import render
+from learningflow.agents.steering import Steering, latest_feedback
 from learningflow.agents.team import AgentReply, PlanningContext
+from learningflow.reward import code_hash
 from learningflow.sim.scenarios import get_scenario
 
 ADVANCE_AT = 0.8  # success rate at which a cell counts as mastered
@@ -41,12 +44,24 @@ BASE_COEFFICIENTS = {
 }
 
 
+STEP = 1.5  # factor of one adjustment of a weight, automatic or asked for by a reviewer
+AUTO_CAPS = {"collision": 30.0, "headway": 0.3, "progress": 0.1, "timeout": 20.0}  # automatic raises stop here
+
+
+def _position(cell: str) -> int:
+    """A cell's place on the easy-to-hard path (a cell off the path: the first path cell of its density)."""
+    if cell in PROGRESSION:
+        return PROGRESSION.index(cell)
+    density = cell.split("/")[0]
+    return next((i for i, c in enumerate(PROGRESSION) if c.startswith(density + "/")), 0)
+
+
 def curriculum_verdict(memory: Memory) -> tuple[str, str]:
     """advance / hold / step_back from the last stage's success and collision rates, and the next cell."""
     last = memory.last
     if last is None:
         return "start", PROGRESSION[0]
-    pos = PROGRESSION.index(last.cell) if last.cell in PROGRESSION else 0
+    pos = _position(last.cell)
     rates = last.rates
     if rates["success"] >= ADVANCE_AT:
         return "advance", PROGRESSION[min(pos + 1, len(PROGRESSION) - 1)]
@@ -55,37 +70,97 @@ def curriculum_verdict(memory: Memory) -> tuple[str, str]:
     return "hold", last.cell
 
 
-def reward_coefficients(memory: Memory, scenario: str) -> tuple[dict[str, float], list[str]]:
-    """Adjust the manual reward's weights stage by stage from the outcome and component statistics."""
-    c = dict(BASE_COEFFICIENTS)
-    findings: list[str] = []
-    for s in memory.stages:
-        if s.rates["collision"] > 0.3:
-            c["collision"] = min(c["collision"] * 1.5, 30.0)
-            c["headway"] = min(c["headway"] * 1.5, 0.3)
-            findings.append(
-                f"Stage {s.index}: collisions at {100 * s.rates['collision']:.0f}%: collision penalty raised "
-                f"to {c['collision']:.2f}, headway penalty to {c['headway']:.3f}."
-            )
-        if s.rates["timeout"] > 0.3:
-            c["progress"] = min(c["progress"] * 1.5, 0.1)
-            c["timeout"] = min(c["timeout"] * 1.5, 20.0)
-            findings.append(
-                f"Stage {s.index}: timeouts at {100 * s.rates['timeout']:.0f}%: progress weight raised to "
-                f"{c['progress']:.3f}, timeout penalty to {c['timeout']:.2f}."
-            )
-        lane = s.components.get("lane_change")
-        if lane is not None and lane.mean < -0.5:
-            c["lane_change"] = max(c["lane_change"] * 0.5, 0.01)
-            findings.append(f"Stage {s.index}: lane-change penalty dominates (mean {lane.mean:.2f}); halved.")
-    if memory.stages and not findings:
-        findings.append("Outcome rates are healthy; the coefficients are kept.")
+def requested_cell(memory: Memory, request: str) -> str:
+    """The cell a reviewer asked for: a cell key, or easier / harder / same than the last trained cell."""
+    last = memory.last.cell if memory.last else PROGRESSION[0]
+    pos = _position(last)
+    steps = {"easier": PROGRESSION[max(pos - 1, 0)], "harder": PROGRESSION[min(pos + 1, len(PROGRESSION) - 1)]}
+    return steps.get(request, last if request == "same" else request)
+
+
+@dataclass
+class RewardPlan:
+    """The next reward's weights and what the round did, each line true of the code it returns."""
+
+    coefficients: dict[str, float] | None  # None: the active program is kept as it is
+    unchanged: bool
+    findings: list[str] = field(default_factory=list)
+    not_acted: list[str] = field(default_factory=list)
+
+
+def reward_plan(memory: Memory, scenario: str, active_code: str, steering: Steering) -> RewardPlan:
+    """The next weights from the active ones: the stages trained under the active reward adjust them (unless the
+    reviewer wrote it, or said "keep" for a term), the reviewer's raise / lower moves them; unchanged if none."""
+    edit = reviewer_edit(memory)
+    current = read_coefficients(active_code, scenario)
+    if current is None and edit is not None:  # hand-written code the team cannot rewrite
+        asked = [f"{d} {name}" for name, d in steering.components.items() if d != "keep"]
+        reason = (
+            f"the active reward was written by {edit.author} and does not follow the rule-based template, so the "
+            "team cannot change its weights; edit the code instead"
+        )
+        not_acted = [f"{', '.join(asked)}: {reason}"] if asked else []
+        kept = f"The active reward was edited by {edit.author}; it is kept as it is."
+        return RewardPlan(None, True, [kept], not_acted)
+    findings, not_acted = [], []
+    if current is None:  # another team's program: start again from the manual reward's weights
+        current = dict(BASE_COEFFICIENTS)
+        findings.append("The active reward does not follow the rule-based template; the manual reward's weights apply.")
+    if edit is not None:
+        findings.append(f"The active reward was edited by {edit.author}; the team changes only what a reviewer asks.")
+    c = dict(current)
+    keep = {name for name, d in steering.components.items() if d == "keep"}
+    digest = code_hash(active_code)
+    for s in [] if edit else [s for s in memory.stages if s.reward_code_hash == digest]:
+        findings += _adjust_from(s, c, keep)
+    for name, direction in steering.components.items():
+        if direction == "keep":
+            findings.append(f"Reviewer asked to keep {name}: its weight stays {c.get(name, 0):g}.")
+        elif name not in c:
+            not_acted.append(f"{direction} {name}: the rule-based reward has no {name} term")
+        else:
+            before = c[name]
+            c[name] = before * STEP if direction == "raise" else before / STEP
+            findings.append(f"Reviewer asked to {direction} {name}: {before:g} -> {c[name]:.4g}.")
     # The paper's failure case: accumulated shaping must stay below the terminal success reward.
     shaping = shaping_bound(c, scenario)
-    if shaping >= c["success"]:
+    if shaping >= c["success"] and "success" not in keep:
         c["success"] = round(shaping * 1.5, 2)
         findings.append(f"Success reward raised to {c['success']} to dominate accumulated shaping.")
-    return {k: round(v, 4) for k, v in c.items()}, findings
+    c = {k: round(v, 4) for k, v in c.items()}
+    return RewardPlan(c, c == current, findings, not_acted)
+
+
+def _adjust_from(s: StageSummary, c: dict[str, float], keep: set[str]) -> list[str]:
+    """The automatic adjustments one stage's outcome and component statistics ask for (terms to keep skipped)."""
+    findings = []
+
+    def bump(name: str, factor: float) -> None:
+        if name not in keep:
+            c[name] = min(c[name] * factor, AUTO_CAPS.get(name, float("inf"))) if factor > 1 else c[name] * factor
+
+    rates = s.rates
+    if rates["collision"] > 0.3:
+        bump("collision", STEP)
+        bump("headway", STEP)
+        findings.append(
+            f"Stage {s.index}: collisions at {100 * rates['collision']:.0f}%: collision penalty "
+            f"{c['collision']:.2f}, headway penalty {c['headway']:.3f}."
+        )
+    if rates["timeout"] > 0.3:
+        bump("progress", STEP)
+        bump("timeout", STEP)
+        findings.append(
+            f"Stage {s.index}: timeouts at {100 * rates['timeout']:.0f}%: progress weight {c['progress']:.3f}, "
+            f"timeout penalty {c['timeout']:.2f}."
+        )
+    lane = s.components.get("lane_change")
+    if lane is not None and lane.mean < -0.5:
+        bump("lane_change", 0.5)
+        findings.append(
+            f"Stage {s.index}: lane-change penalty dominates (mean {lane.mean:.2f}): now {c['lane_change']:.3f}."
+        )
+    return findings
 
 
 def shaping_bound(c: dict[str, float], scenario: str) -> float:
@@ -100,6 +175,24 @@ def reviewer_edit(memory: Memory) -> RewardVersion | None:
     return last if last is not None and last.author.startswith("reviewer ") else None
 
 
+def feedback_lines(steering: Steering, cell: str | None) -> tuple[list[str], list[str]]:
+    """What this round took from the reviewer's latest feedback and what it did not act on (and why)."""
+    note = steering.note
+    if note is None:
+        return [], []
+    acted, not_acted = [], []
+    if steering.cell_request and cell is not None:
+        asked = steering.cell_request
+        shown = asked if asked == cell else f"{asked} ({cell})"
+        acted.append(f"next cell {shown}, from {steering.cell_source}")
+    if steering.free_text_only:
+        not_acted.append(
+            f'the comment "{note.comment.strip()}" names no cell and the form was empty; free text is read only '
+            "by an LLM team"
+        )
+    return acted, not_acted
+
+
 class OfflineTeam:
     """Fills every role deterministically; labelled "no LLM" wherever it is shown."""
 
@@ -110,46 +203,64 @@ class OfflineTeam:
         text = getattr(self, f"_{role}")(ctx)
         return AgentReply(text=text.strip(), provider="offline", model="rule-based (no LLM)")
 
-    def _notes(self, ctx: PlanningContext) -> list[dict]:
-        return [asdict(n) for n in ctx.memory.feedback if n.comment]
+    def _curriculum(self, ctx: PlanningContext) -> tuple[str, str, Steering]:
+        steering = latest_feedback(ctx.memory, ctx.stage_index)
+        if steering.cell_request:
+            return "reviewer", requested_cell(ctx.memory, steering.cell_request), steering
+        return (*curriculum_verdict(ctx.memory), steering)
 
     def _curriculum_analysis(self, ctx: PlanningContext) -> str:
-        verdict, _ = curriculum_verdict(ctx.memory)
+        verdict, cell, steering = self._curriculum(ctx)
+        acted, not_acted = feedback_lines(steering, cell)
         return render(
             "offline/curriculum_analysis.md.j2",
             last=ctx.memory.last,
             verdict=verdict,
             advance_at=ADVANCE_AT,
             step_back_at=STEP_BACK_AT,
-            reviewer_notes=self._notes(ctx),
+            reviewer=steering.note.reviewer if steering.note else "",
+            acted=acted,
+            not_acted=not_acted,
         )
 
     def _curriculum_generation(self, ctx: PlanningContext) -> str:
-        verdict, cell = curriculum_verdict(ctx.memory)
+        verdict, cell, steering = self._curriculum(ctx)
         reasons = {
             "start": "Start in the easiest cell so the policy first learns to reach the goal.",
             "advance": "The current cell is mastered; advance one step along the easy-to-hard path.",
             "hold": "The policy is still improving on this cell; hold it for another stage.",
             "step_back": "Collisions dominate; step back to an easier cell to consolidate.",
         }
-        return render("offline/curriculum_generation.json.j2", cell=cell, rationale=reasons[verdict])
+        if verdict == "reviewer":
+            quoted = f' ("{steering.note.comment.strip()}")' if steering.cell_source == "the comment" else ""
+            reason = (
+                f"Reviewer {steering.note.reviewer} asked for {steering.cell_request} in {steering.cell_source}"
+                f"{quoted}; this stage trains {cell}."
+            )
+        else:
+            reason = reasons[verdict]
+        return render("offline/curriculum_generation.json.j2", cell=cell, rationale=reason)
+
+    def _plan(self, ctx: PlanningContext) -> tuple[RewardPlan, Steering]:
+        steering = latest_feedback(ctx.memory, ctx.stage_index)
+        return reward_plan(ctx.memory, ctx.scenario, ctx.active_reward_code, steering), steering
 
     def _reward_analysis(self, ctx: PlanningContext) -> str:
-        max_steps = get_scenario(ctx.scenario).max_steps
-        coefficients, findings = reward_coefficients(ctx.memory, ctx.scenario)
+        plan, steering = self._plan(ctx)
+        acted = [f"{d} {n}" for n, d in steering.components.items() if n in (plan.coefficients or {})]
         return render(
             "offline/reward_analysis.md.j2",
             last=ctx.memory.last,
-            findings=findings,
-            coefficients=coefficients,
-            shaping_bound=shaping_bound(coefficients, ctx.scenario),
-            max_steps=max_steps,
-            reviewer_notes=self._notes(ctx),
-            kept_edit=edit.author if (edit := reviewer_edit(ctx.memory)) else "",
+            plan=plan,
+            shaping_bound=shaping_bound(plan.coefficients, ctx.scenario) if plan.coefficients else None,
+            max_steps=get_scenario(ctx.scenario).max_steps,
+            reviewer=steering.note.reviewer if steering.note else "",
+            acted=acted if plan.coefficients else [],
+            not_acted=plan.not_acted + feedback_lines(steering, None)[1],
         )
 
     def _reward_generation(self, ctx: PlanningContext) -> str:
-        if edit := reviewer_edit(ctx.memory):
-            return render("offline/reward_kept.md.j2", author=edit.author, code=edit.code.strip())
-        coefficients, _ = reward_coefficients(ctx.memory, ctx.scenario)
-        return render("offline/reward_generation.md.j2", coefficients=coefficients, scenario=ctx.scenario)
+        plan, _ = self._plan(ctx)
+        if plan.unchanged:
+            return render("offline/reward_kept.md.j2", code=ctx.active_reward_code.strip())
+        return render_reply(plan.coefficients, ctx.scenario)

@@ -139,7 +139,7 @@ def prompt_context(ctx: PlanningContext) -> dict:
         "stage_index": ctx.stage_index,
         "total_stages": ctx.total_stages,
         "stages": [asdict(s) for s in memory.stages],
-        "reviewer_notes": [asdict(n) for n in memory.feedback],
+        "reviewer_notes": [{**asdict(n), "structured": n.structured} for n in memory.feedback],
         "reward_versions": [asdict(v) for v in memory.reward_versions[-PREVIOUS_REWARD_VERSIONS:]],
         "reward_version_count": len(memory.reward_versions),
         "previous_curriculum_analysis": previous.curriculum if previous else "",

@@ -29,8 +29,8 @@ class LocalDispatcher:
     def __init__(self) -> None:
         self.tasks: deque[tuple] = deque()
 
-    def plan(self, run_id: int) -> None:
-        self.tasks.append(("plan", run_id))
+    def plan(self, run_id: int, delay_s: float = 0.0) -> None:
+        self.tasks.append(("plan", run_id, delay_s))
 
     def train(self, run_id: int, stage_index: int) -> None:
         self.tasks.append(("train", run_id, stage_index))
@@ -41,7 +41,9 @@ class LocalDispatcher:
         while self.tasks:
             kind, *args = self.tasks.popleft()
             if kind == "plan":
-                runs.plan(*args, self)
+                run_id, delay_s = args
+                time.sleep(delay_s)  # a failed round's backoff: nothing else runs in this process meanwhile
+                runs.plan(run_id, self)
             else:
                 runs.run_stage(*args, self)
 

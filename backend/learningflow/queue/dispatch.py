@@ -16,16 +16,17 @@ class CeleryDispatcher:
     """The decision is already committed when this runs; a broker outage must not turn it into an error.
     What could not be sent is queued again by the workers' recovery sweep (learningflow.leases)."""
 
-    def plan(self, run_id: int) -> None:
-        self._send("learningflow.plan", [run_id])
+    def plan(self, run_id: int, delay_s: float = 0.0) -> None:
+        self._send("learningflow.plan", [run_id], countdown=delay_s or None)
 
     def train(self, run_id: int, stage_index: int) -> None:
         self._send("learningflow.train", [run_id, stage_index])
 
     @staticmethod
-    def _send(name: str, args: list) -> None:
+    def _send(name: str, args: list, countdown: float | None = None) -> None:
         try:
-            get_celery().send_task(name, args=args, retry=True, retry_policy={"max_retries": 2, "interval_start": 0.2})
+            policy = {"max_retries": 2, "interval_start": 0.2}
+            get_celery().send_task(name, args=args, countdown=countdown, retry=True, retry_policy=policy)
         except Exception as exc:  # broker down: the sweep requeues it once the broker is back
             log.warning("broker unavailable, %s%s not sent now (the recovery sweep will): %s", name, args, exc)
 

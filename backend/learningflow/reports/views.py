@@ -6,7 +6,7 @@ from sqlmodel import Session, select
 
 from learningflow.reward.diff import unified_diff
 from learningflow.rl.schedule import RunSchedule
-from learningflow.runs.state import TERMINAL_STATES, progress
+from learningflow.runs.state import TERMINAL_STATES, open_failure, progress
 from learningflow.sim.outcomes import OUTCOMES
 from learningflow.store.models import AgentCall, Decision, Evaluation, Proposal, ProposalStatus, Run, RunEvent, RunState
 
@@ -36,8 +36,15 @@ def run_view(run: Run) -> dict:
     }
 
 
-def proposal_view(proposal: Proposal, run: Run) -> dict:
-    """A proposal with `stale` (the run moved on past the stage it was made for) and `actionable`."""
+def open_failure_id(session: Session, run: Run) -> int | None:
+    """The id of the failed round a person can act on now (`runs.open_failure`), if any."""
+    failed = open_failure(session, run)
+    return failed.id if failed else None
+
+
+def proposal_view(proposal: Proposal, run: Run, failure_id: int | None = None) -> dict:
+    """A proposal with `stale` (the run moved on past the stage it was made for), `actionable` (pending, a
+    reviewer may decide it now) and `recoverable` (the failed round `failure_id`, to re-plan or replace)."""
     moved_on = proposal.stage_index != run.stages_done or run.state in TERMINAL_STATES
     pending = proposal.status == ProposalStatus.pending
     stale = proposal.status == ProposalStatus.stale or (pending and moved_on)
@@ -48,6 +55,7 @@ def proposal_view(proposal: Proposal, run: Run) -> dict:
         "status": "stale" if stale else proposal.status,
         "stale": stale,
         "actionable": pending and not stale and run.state == RunState.awaiting_review,
+        "recoverable": failure_id is not None and proposal.id == failure_id,
         "team_label": proposal.team_label,
         "curriculum_cell": proposal.curriculum_cell,
         "curriculum_analysis": proposal.curriculum_analysis,
@@ -83,8 +91,29 @@ def decision_view(d: Decision) -> dict:
         "proposed_code": d.proposed_code,
         "final_code": d.final_code,
         "diff": d.diff,
+        "proposed_cell": d.proposed_cell,
+        "final_cell": d.final_cell,
+        "eps": d.eps,
+        "feedback": d.feedback or {},
+        "changes": decision_changes(d),
         "created_at": d.created_at.isoformat(),
     }
+
+
+def decision_changes(d: Decision) -> list[str]:
+    """What a decision changed or asked for, one line each: the curriculum edit, the eps, the feedback."""
+    lines = []
+    if d.final_cell and d.final_cell != d.proposed_cell:
+        lines.append(f"curriculum edited: {d.proposed_cell or '(none)'} → {d.final_cell}")
+    if d.eps is not None:
+        lines.append(f"eps set to {d.eps:g}")
+    if d.final_code and d.final_code != d.proposed_code:
+        lines.append("reward edited" if d.proposed_code else "reward written by the reviewer")
+    feedback = d.feedback or {}
+    if feedback.get("next_cell"):
+        lines.append(f"next cell asked: {feedback['next_cell']}")
+    lines += [f"{direction} {name}" for name, direction in (feedback.get("components") or {}).items()]
+    return lines
 
 
 def agent_call_view(c: AgentCall, with_text: bool = False) -> dict:
@@ -129,6 +158,7 @@ def audit_trail(session: Session, run_id: int) -> list[dict]:
             "code_hash": d.code_hash,
             "comment": d.comment,
             "diff": d.diff,
+            "changes": decision_changes(d),
         }
         for d in decisions(session, run_id)
     ]
@@ -149,6 +179,7 @@ def audit_trail(session: Session, run_id: int) -> list[dict]:
                 "code_hash": "",
                 "comment": "",
                 "diff": "",
+                "changes": [],
             }
         )
     return sorted(rows, key=lambda r: r["when"])

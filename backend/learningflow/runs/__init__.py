@@ -3,7 +3,7 @@
 Every transition is one database transaction; follow-up work is handed to a Dispatcher (Celery in
 production) after the commit, so no task ever waits for a person. One module per job: `errors`
 (refusals and row lookups), `state` (state changes and the stage-boundary rule), `memory` (the agents'
-memory from the stored rows), `planning`, `review`, `controls`, `training`.
+memory from the stored rows), `planning`, `review`, `recovery` (failed rounds), `controls`, `training`.
 """
 
 from learningflow.runs.controls import control_run
@@ -11,8 +11,9 @@ from learningflow.runs.dispatch import Dispatcher
 from learningflow.runs.errors import Conflict, NotFound, RejectedEdit, WorkflowError, get_row, get_run
 from learningflow.runs.memory import build_memory
 from learningflow.runs.planning import create_run, plan
+from learningflow.runs.recovery import replan
 from learningflow.runs.review import approve, reject, set_approval_mode
-from learningflow.runs.state import TERMINAL_STATES, progress, set_state, stage_done
+from learningflow.runs.state import TERMINAL_STATES, open_failure, progress, set_state, stage_done
 from learningflow.runs.training import run_stage
 
 __all__ = [
@@ -29,8 +30,10 @@ __all__ = [
     "get_row",
     "get_run",
     "plan",
+    "open_failure",
     "progress",
     "reject",
+    "replan",
     "run_stage",
     "set_approval_mode",
     "set_state",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from sqlmodel import Session, select
+from sqlmodel import Session, col, select
 
 from learningflow.agents.memory import Analysis, Memory, ReviewerNote, RewardVersion, summarize_stage
 from learningflow.reward import code_hash, unified_diff
@@ -11,8 +11,9 @@ from learningflow.store.models import Decision, DecisionAction, Episode, Proposa
 
 def approval_of(session: Session, proposal_id: int) -> Decision | None:
     """The decision that approved a proposal (as proposed or edited), if any."""
+    approvals = (DecisionAction.approve, DecisionAction.edit_approve)
     return session.exec(
-        select(Decision).where(Decision.proposal_id == proposal_id, Decision.action != DecisionAction.reject)
+        select(Decision).where(Decision.proposal_id == proposal_id, col(Decision.action).in_(approvals))
     ).first()
 
 
@@ -28,9 +29,10 @@ def build_memory(session: Session, run: Run) -> Memory:
         eps = [{"outcome": e.outcome, "ret": e.ret, "components": e.components, "cell": e.cell} for e in rows]
         decision = approval_of(session, stage.proposal_id)
         final = decision.final_code if decision else proposal.reward_code
-        edited = decision is not None and decision.action == DecisionAction.edit_approve
+        edited = decision is not None and final != proposal.reward_code  # the reviewer wrote the code
         digest = code_hash(final)
-        memory.stages.append(summarize_stage(stage.index, proposal.curriculum_cell, eps, digest))
+        cell = (decision.final_cell if decision else "") or proposal.curriculum_cell  # a reviewer's choice wins
+        memory.stages.append(summarize_stage(stage.index, cell, eps, digest))
         if not memory.reward_versions or memory.reward_versions[-1].code_hash != digest:  # a new program only
             memory.reward_versions.append(
                 RewardVersion(
@@ -46,7 +48,9 @@ def build_memory(session: Session, run: Run) -> Memory:
         .order_by(Decision.id)
     ).all():
         if decision.actor != "auto":
-            edited = decision.action == DecisionAction.edit_approve
+            approved = decision.action in (DecisionAction.approve, DecisionAction.edit_approve)
+            edited = approved and decision.final_code != proposal.reward_code
+            chose_cell = approved and decision.final_cell not in ("", proposal.curriculum_cell)
             memory.feedback.append(
                 ReviewerNote(
                     reviewer=decision.actor,
@@ -55,6 +59,11 @@ def build_memory(session: Session, run: Run) -> Memory:
                     stage_index=proposal.stage_index,
                     edited=edited,
                     edit_diff=unified_diff(proposal.reward_code, decision.final_code) if edited else "",
+                    proposed_cell=proposal.curriculum_cell,
+                    chosen_cell=decision.final_cell if chose_cell else "",
+                    eps=decision.eps,
+                    next_cell=decision.feedback.get("next_cell") or "",
+                    components=dict(decision.feedback.get("components") or {}),
                 )
             )
         if proposal.curriculum_analysis or proposal.reward_analysis:

@@ -16,12 +16,13 @@ from learningflow.rl.schedule import RunSchedule
 from learningflow.runs.dispatch import Dispatcher
 from learningflow.runs.errors import get_run
 from learningflow.runs.memory import build_memory
+from learningflow.runs.recovery import AUTO, after_failure
 from learningflow.runs.review import approve
 from learningflow.runs.state import at_boundary, needs_person, set_state
 from learningflow.schemas import RunCreate
 from learningflow.sim.scenarios import default_reward_code
 from learningflow.store.db import session_scope
-from learningflow.store.models import AgentCall, Checkpoint, Proposal, ProposalStatus, Run, RunState
+from learningflow.store.models import AgentCall, Checkpoint, Proposal, ProposalStatus, Run, RunControl, RunState
 
 
 def create_run(data: RunCreate, dispatcher: Dispatcher) -> Run:
@@ -120,11 +121,18 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
         session.flush()
         store_calls(session, run_id, proposal.id, draft.calls, team.label)
         events.record(session, run_id, "proposal", {"proposal_id": proposal.id, "status": proposal.status})
-        automatic = proposal.status == ProposalStatus.pending and (not planned or not needs_person(run, proposal))
-        automatic = at_boundary(session, run, RunState.awaiting_review, error=draft.error) and automatic
+        retry_in = None
+        if draft.error and run.control == RunControl.none:  # a requested pause or stop is honoured first
+            retry_in = after_failure(session, run, proposal)
+            automatic = False
+        else:
+            automatic = proposal.status == ProposalStatus.pending and (not planned or not needs_person(run, proposal))
+            automatic = at_boundary(session, run, RunState.awaiting_review, error=draft.error) and automatic
     events.announce(run_id)
     if automatic:
-        approve(proposal.id, actor="auto", dispatcher=dispatcher)
+        approve(proposal.id, actor=AUTO, dispatcher=dispatcher)
+    if retry_in is not None:
+        dispatcher.plan(run_id, delay_s=retry_in)
     return proposal
 
 

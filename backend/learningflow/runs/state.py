@@ -22,6 +22,7 @@ from learningflow.store.models import (
 )
 
 TERMINAL_STATES = frozenset({RunState.done, RunState.failed, RunState.stopped})
+WAITING = frozenset({RunState.awaiting_review, RunState.paused})  # no worker holds the run: a person acts at once
 
 
 def progress(run: Run) -> dict:
@@ -88,6 +89,17 @@ def pending_for_now(session: Session, run: Run) -> Proposal | None:
             Proposal.stage_index == run.stages_done,
         )
     ).first()
+
+
+def open_failure(session: Session, run: Run) -> Proposal | None:
+    """The failed round a person can act on (re-plan, hand-write the reward, keep the active one): the run's
+    latest proposal, when it failed for the stage the run waits at. A newer proposal supersedes it."""
+    if run.state not in WAITING:
+        return None
+    latest = session.exec(select(Proposal).where(Proposal.run_id == run.id).order_by(col(Proposal.id).desc())).first()
+    if latest is None or latest.status != ProposalStatus.failed or latest.stage_index != run.stages_done:
+        return None
+    return latest
 
 
 def stage_done(run_id: int, stage_index: int) -> bool:

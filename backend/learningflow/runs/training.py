@@ -106,15 +106,19 @@ def _start(session: Session, run: Run, stage: Stage) -> StageSpec:
     stage.state, stage.started_at = StageState.running, utcnow()
     session.add(stage)
     schedule = RunSchedule.of(run)
+    approval = approval_of(session, proposal.id)
+    fields = schedule.stage_fields(run.algorithm, stage.index, Path(previous.path) if previous else None)
+    if approval.eps is not None:  # the reviewer set this stage's eps
+        fields["eps"] = approval.eps
     return StageSpec(
         scenario=run.scenario,
-        reward_code=approval_of(session, proposal.id).final_code,
-        cell=proposal.curriculum_cell,
+        reward_code=approval.final_code,
+        cell=approval.final_cell or proposal.curriculum_cell,  # the reviewer's choice of cell, if any
         episodes=min(run.stage_episodes, run.total_episodes - run.episodes_done),
         first_episode=run.episodes_done,
         seed=schedule.stage_seed(run.seed, stage.index),
         checkpoint_out=checkpoint_path(run.id, stage.index),
-        **schedule.stage_fields(run.algorithm, stage.index, Path(previous.path) if previous else None),
+        **fields,
     )
 
 

@@ -11,8 +11,11 @@ from learningflow.rl.presets import GRID_PRESETS, METHODS
 from learningflow.rl.schedule import REWARD_INTERVAL, SEED_STRIDE, STAGE_EPISODES, TOTAL_EPISODES, RunSchedule
 from learningflow.rl.settings import ALGORITHMS, Algorithm, EpsSchedule
 from learningflow.settings import get_settings
+from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
 from learningflow.store.models import Role
+
+AgentTeam = Literal["offline", "openai", "replay"]  # learningflow.agents.registry.TEAMS
 
 # learningflow.auth.passwords.MIN_LENGTH / MAX_LENGTH, restated here: auth sits above the schemas in the layer
 # order (tests/api/test_openapi.py checks the two stay equal).
@@ -57,7 +60,7 @@ class RunCreate(RequestBody):
     total_episodes: int = Field(default=TOTAL_EPISODES, ge=1, le=1_000_000)
     stage_episodes: int = Field(default=STAGE_EPISODES, ge=1, le=100_000, description="N_C: episodes per stage")
     approval_mode: Literal["manual", "auto_curriculum", "auto"] = "manual"
-    agent_team: Literal["offline", "openai", "replay"] = "offline"
+    agent_team: AgentTeam = "offline"
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
     method: str = "learningflow"  # a preset of rl.presets: vanilla, learningflow, ...
     algorithm: Algorithm = "ppo"
@@ -96,22 +99,76 @@ class RunCreate(RequestBody):
         return self
 
 
+CELL_STEPS = ("easier", "harder", "same")  # a next cell relative to the one just trained
+
+
+def _known_cell(value: str | None, steps: tuple[str, ...] = ()) -> str | None:
+    if value is None or value in all_cell_keys() or value in steps:
+        return value
+    also = f", or {' / '.join(steps)}" if steps else ""
+    raise ValueError(f"unknown curriculum cell {value!r}; valid cells: {', '.join(all_cell_keys())}{also}")
+
+
+class Feedback(RequestBody):
+    """Structured feedback the agents act on (the rule-based team obeys it): the next cell, and per reward
+    component whether its weight should go up, down or stay."""
+
+    next_cell: str | None = Field(default=None, description="a cell density/motion, or easier / harder / same")
+    components: dict[str, Literal["raise", "lower", "keep"]] = Field(
+        default_factory=dict, max_length=50, description="reward component -> raise / lower / keep"
+    )
+
+    @field_validator("next_cell")
+    @classmethod
+    def _cell(cls, value: str | None) -> str | None:
+        return _known_cell(value, CELL_STEPS)
+
+    @property
+    def empty(self) -> bool:
+        return self.next_cell is None and not self.components
+
+
 class Approve(RequestBody):
-    """Approve a proposal as it is, or with edited reward code."""
+    """Approve a proposal as it is, or with the reviewer's changes: edited reward code (or the active reward
+    kept), another curriculum cell, this stage's eps; a failed round is approved only with what it lacks."""
 
     reward_code: str | None = Field(default=None, max_length=50_000)
+    keep_active_reward: bool = Field(default=False, description="train on the active reward instead of the proposed")
+    curriculum_cell: str | None = Field(default=None, description="train this cell instead of the proposed one")
+    eps: float | None = Field(default=None, ge=0.0, le=1.0, description="this stage's eps (default: the schedule's)")
     comment: str = Field(default="", max_length=5_000)
+    feedback: Feedback = Field(default_factory=Feedback)
+
+    @field_validator("curriculum_cell")
+    @classmethod
+    def _cell(cls, value: str | None) -> str | None:
+        return _known_cell(value)
+
+    @model_validator(mode="after")
+    def _one_reward(self) -> Approve:
+        if self.keep_active_reward and self.reward_code is not None and self.reward_code.strip():
+            raise ValueError("give either reward_code or keep_active_reward, not both")
+        return self
 
 
 class Reject(RequestBody):
-    comment: str = Field(min_length=1, max_length=5_000)
+    """Reject with what the agents should change: a comment, structured feedback, or both."""
 
-    @field_validator("comment")
-    @classmethod
-    def _not_blank(cls, value: str) -> str:
-        if not value.strip():
-            raise ValueError("a rejection needs a comment telling the agents what to change")
-        return value
+    comment: str = Field(default="", max_length=5_000)
+    feedback: Feedback = Field(default_factory=Feedback)
+
+    @model_validator(mode="after")
+    def _says_something(self) -> Reject:
+        if not self.comment.strip() and self.feedback.empty:
+            raise ValueError("a rejection needs a comment or structured feedback telling the agents what to change")
+        return self
+
+
+class Replan(RequestBody):
+    """Plan a failed round again, by the same agent team or another one."""
+
+    agent_team: AgentTeam | None = Field(default=None, description="switch the run to this team (default: keep)")
+    comment: str = Field(default="", max_length=5_000)
 
 
 class RunUpdate(RequestBody):
@@ -200,7 +257,7 @@ class ExperimentCreate(RequestBody):
     review: Literal["auto", "manual"] = Field(
         default="auto", description="auto: every proposal approved by itself; manual: a person reviews the agents' runs"
     )
-    agent_team: Literal["offline", "openai", "replay"] = "offline"
+    agent_team: AgentTeam = "offline"
 
     @field_validator("seeds")
     @classmethod
@@ -276,6 +333,9 @@ class ExperimentAction(RequestBody):
 
 
 # Every request body model of this module (the API tests check each is documented and rejects unknown keys).
+PARTS = (Feedback,)  # request models only ever nested in a body
 REQUEST_MODELS: tuple[type[RequestBody], ...] = tuple(
-    m for m in list(globals().values()) if isinstance(m, type) and issubclass(m, RequestBody) and m is not RequestBody
+    m
+    for m in list(globals().values())
+    if isinstance(m, type) and issubclass(m, RequestBody) and m is not RequestBody and m not in PARTS
 )

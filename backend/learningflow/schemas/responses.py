@@ -77,6 +77,7 @@ class ProposalView(BaseModel):
     status: ProposalStatus
     stale: bool
     actionable: bool
+    recoverable: bool = Field(description="a failed round a reviewer can re-plan or approve with their own reward")
     team_label: str
     curriculum_cell: str
     curriculum_analysis: str
@@ -104,6 +105,11 @@ class DecisionView(BaseModel):
     proposed_code: str
     final_code: str
     diff: str
+    proposed_cell: str
+    final_cell: str = Field(description="the cell the stage trained on (the reviewer's choice, if any)")
+    eps: float | None = Field(description="the stage's eps the reviewer set; null: the run's schedule")
+    feedback: dict[str, Any] = Field(description="structured feedback: next_cell, components {name: direction}")
+    changes: list[str] = Field(description="what the decision changed or asked for, one line each")
     created_at: IsoTime
 
 
@@ -199,6 +205,12 @@ class RejectResult(BaseModel):
     status: Literal["rejected"]
 
 
+class ReplanResult(BaseModel):
+    proposal_id: int
+    status: Literal["replanned"]
+    decision_id: int = Field(description="the audit entry of the re-plan")
+
+
 class EditErrorView(BaseModel):
     line: int | None = Field(description="1-based line of the edited code, None when the error has no line")
     message: str
@@ -222,6 +234,7 @@ class AuditEntry(BaseModel):
     code_hash: str
     comment: str
     diff: str
+    changes: list[str] = Field(description="curriculum edit, eps, reward edit, structured feedback")
 
 
 class AgentCallView(_AgentCallFields):

@@ -67,6 +67,7 @@ class DecisionAction(StrEnum):
     approve = "approve"
     edit_approve = "edit_approve"  # approved with the reviewer's edited reward code
     reject = "reject"
+    replan = "replan"  # a failed round planned again (possibly by another agent team)
 
 
 class Experiment(SQLModel, table=True):
@@ -151,6 +152,11 @@ class Decision(SQLModel, table=True):
     proposed_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     final_code: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     diff: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))  # proposed -> final
+    proposed_cell: str = Field(default="", max_length=50)
+    final_cell: str = Field(default="", max_length=50)  # the cell the stage trains on (a reviewer may override)
+    eps: float | None = None  # the stage's eps chosen by the reviewer; None: the run's eps schedule
+    # structured feedback for the agents: {"next_cell": ..., "components": {name: raise/lower/keep}}
+    feedback: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False, default=dict))
     created_at: datetime = Field(default_factory=utcnow)
 
 

@@ -1,5 +1,7 @@
 // Proposal review panel: side-by-side / unified reward diff, Approve, Edit and approve (editor,
-// re-validated and dry-run on save, errors marked on their line), Reject with a required comment.
+// re-validated and dry-run on save, errors marked on their line), Reject with a comment and/or feedback;
+// the steering controls (curriculum grid, eps, structured feedback) go with each decision; a failed round
+// offers Re-plan (with a team), Write the reward by hand, Continue with the active reward.
 // Keyboard: a / e / r outside text fields; Escape closes the edit or reject panel (window.LFProposal).
 (function () {
   "use strict";
@@ -43,13 +45,41 @@
     return true;
   }
 
+  /** The steering part of a decision: another cell, this stage's eps, structured feedback (only what was set). */
+  function steering() {
+    const body = {};
+    const panel = $("proposal");
+    const chosen = document.querySelector('#cell-grid input[name="cell"]:checked');
+    if (chosen && chosen.value !== panel.dataset.cell) body.curriculum_cell = chosen.value;
+    const eps = $("stage-eps");
+    if (eps && eps.value !== "" && Number(eps.value) !== Number(eps.dataset.default)) body.eps = Number(eps.value);
+    const feedback = {};
+    const next = $("fb-next-cell");
+    if (next && next.value) feedback.next_cell = next.value;
+    const components = {};
+    for (const sel of document.querySelectorAll("#feedback-form select[data-component]")) {
+      if (sel.value) components[sel.dataset.component] = sel.value;
+    }
+    if (Object.keys(components).length) feedback.components = components;
+    if (Object.keys(feedback).length) body.feedback = feedback;
+    return body;
+  }
+
+  /** A failed round needs a cell: the agents' pick or one chosen in the grid. */
+  function needsCell() {
+    if ($("proposal").dataset.cell || document.querySelector('#cell-grid input[name="cell"]:checked')) return false;
+    showError("This round chose no curriculum cell: pick one in the grid first.");
+    return true;
+  }
+
   function openEditor() {
     const panel = $("edit-panel");
-    $("reject-panel").hidden = true;
+    if ($("reject-panel")) $("reject-panel").hidden = true;
     panel.hidden = false;
     if (!current.editor) {
       const data = JSON.parse($("proposal-data").textContent);
-      current.editor = window.LFReview.editor($("editor"), { doc: data.code, label: "Reward code editor (Python)" });
+      const doc = data.code || data.base; // a failed round has no reward: start from the active one
+      current.editor = window.LFReview.editor($("editor"), { doc, label: "Reward code editor (Python)" });
     }
     current.editor.focus();
   }
@@ -81,12 +111,13 @@
   }
 
   async function approveEdited() {
+    if (needsCell()) return;
     const button = $("approve-edited");
     button.disabled = true;
     $("edit-result").textContent = "checking and approving…";
     try {
       const res = await post(`/api/proposals/${current.id}/approve`, {
-        reward_code: current.editor.getValue(), comment: $("edit-comment").value,
+        ...steering(), reward_code: current.editor.getValue(), comment: $("edit-comment").value,
       });
       if (res.status === 422 && res.data && res.data.errors) { showCheck({ ok: false, errors: res.data.errors }); return; }
       if (!res.ok) { $("edit-result").textContent = describe(res); return; }
@@ -104,12 +135,28 @@
 
   async function sendReject() {
     const comment = $("reject-comment").value;
-    if (!comment.trim()) {
-      showError("A rejection needs a comment telling the agents what to change.");
+    const { feedback } = steering();
+    if (!comment.trim() && !feedback) {
+      showError("A rejection needs a comment or feedback (next cell, components) telling the agents what to change.");
       $("reject-comment").focus();
       return;
     }
-    await decided(await post(`/api/proposals/${current.id}/reject`, { comment }));
+    await decided(await post(`/api/proposals/${current.id}/reject`, feedback ? { comment, feedback } : { comment }));
+  }
+
+  function initFailedRound() {
+    $("replan").addEventListener("click", async () => {
+      const team = $("replan-team").value;
+      decided(await post(`/api/proposals/${current.id}/replan`, { agent_team: team }));
+    });
+    $("keep-reward").addEventListener("click", async () => {
+      if (needsCell()) return;
+      decided(await post(`/api/proposals/${current.id}/approve`, { ...steering(), keep_active_reward: true }));
+    });
+    $("edit").addEventListener("click", openEditor);
+    $("validate").addEventListener("click", validate);
+    $("approve-edited").addEventListener("click", approveEdited);
+    $("cancel-edit").addEventListener("click", () => { $("edit-panel").hidden = true; $("edit").focus(); });
   }
 
   function onKey(ev) {
@@ -136,8 +183,11 @@
       localStorage.setItem("lf-diff-mode", mode);
       renderDiff(mode);
     });
+    if (panel.dataset.recoverable === "true") { initFailedRound(); return; }
     if (panel.dataset.actionable !== "true") return;
-    $("approve").addEventListener("click", async () => decided(await post(`/api/proposals/${current.id}/approve`, {})));
+    $("approve").addEventListener("click", async () => decided(await post(`/api/proposals/${current.id}/approve`, {
+      ...steering(), comment: $("approve-comment").value,
+    })));
     $("edit").addEventListener("click", openEditor);
     $("validate").addEventListener("click", validate);
     $("approve-edited").addEventListener("click", approveEdited);

@@ -16,11 +16,13 @@ from learningflow.api.routes.reports import replay_view
 from learningflow.api.templating import templates
 from learningflow.reports import compare
 from learningflow.reports.series import run_series
+from learningflow.reports.steering import steering_view
 from learningflow.reports.views import (
     agent_call_view,
     audit_trail,
     evaluation_view,
     latest_proposal,
+    open_failure_id,
     proposal_view,
     proposals,
     run_agent_calls,
@@ -130,6 +132,7 @@ def run_page(run_id: int, request: Request, session: SessionDep):
     run = get_run(session, run_id)
     after = last_event_id(session, run_id)  # read first: the series may only be newer, never older
     proposal = latest_proposal(session, run_id)
+    failure_id = open_failure_id(session, run)
     return templates.TemplateResponse(
         request,
         "run.html",
@@ -138,8 +141,9 @@ def run_page(run_id: int, request: Request, session: SessionDep):
             "modes": APPROVAL_MODES,
             "methods": {name: preset.label for name, preset in PRESETS.items()},
             "algorithms": ALGORITHMS,
-            "proposal": proposal_view(proposal, run) if proposal else None,
-            "proposals": [proposal_view(p, run) for p in reversed(proposals(session, run_id))],
+            "proposal": proposal_view(proposal, run, failure_id) if proposal else None,
+            "proposals": [proposal_view(p, run, failure_id) for p in reversed(proposals(session, run_id))],
+            "steering": steering_view(session, run),
             "audit": audit_trail(session, run_id),
             "calls": [agent_call_view(c) for c in run_agent_calls(session, run_id)],
             "evaluation": evaluation_view(session, run_id),
@@ -159,7 +163,11 @@ def proposal_panel(run_id: int, request: Request, session: SessionDep):
     return templates.TemplateResponse(
         request,
         "_proposal.html",
-        {"run": run_view(run), "proposal": proposal_view(proposal, run) if proposal else None},
+        {
+            "run": run_view(run),
+            "proposal": proposal_view(proposal, run, open_failure_id(session, run)) if proposal else None,
+            "steering": steering_view(session, run),
+        },
     )
 
 
@@ -168,7 +176,13 @@ def proposal_page(proposal_id: int, request: Request, session: SessionDep):
     proposal = get_row(session, Proposal, proposal_id, "proposal")
     run = get_run(session, proposal.run_id)
     return templates.TemplateResponse(
-        request, "proposal.html", {"run": run_view(run), "proposal": proposal_view(proposal, run)}
+        request,
+        "proposal.html",
+        {
+            "run": run_view(run),
+            "proposal": proposal_view(proposal, run, open_failure_id(session, run)),
+            "steering": steering_view(session, run),
+        },
     )
 
 

@@ -7,7 +7,14 @@ from sqlmodel import select
 
 from learningflow import runs
 from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
-from learningflow.reports.views import decision_view, decisions, latest_proposal, proposal_view, run_view
+from learningflow.reports.views import (
+    decision_view,
+    decisions,
+    latest_proposal,
+    open_failure_id,
+    proposal_view,
+    run_view,
+)
 from learningflow.schemas import EpisodeView, ProposalView, RunCreate, RunDetail, RunView
 from learningflow.store.models import Episode, Proposal, Run
 
@@ -30,7 +37,7 @@ def read_run(run_id: int, session: SessionDep) -> dict:
     proposal = latest_proposal(session, run_id)
     return {
         **run_view(run),
-        "latest_proposal": proposal_view(proposal, run) if proposal else None,
+        "latest_proposal": proposal_view(proposal, run, open_failure_id(session, run)) if proposal else None,
         "decisions": [decision_view(d) for d in decisions(session, run_id)],
     }
 
@@ -45,7 +52,8 @@ def resume_run(run_id: int, actor: ActorDep, dispatcher: DispatcherDep) -> dict:
 def list_proposals(run_id: int, session: SessionDep) -> list[dict]:
     run = runs.get_run(session, run_id)
     rows = session.exec(select(Proposal).where(Proposal.run_id == run_id).order_by(Proposal.id)).all()
-    return [proposal_view(p, run) for p in rows]
+    failure_id = open_failure_id(session, run)
+    return [proposal_view(p, run, failure_id) for p in rows]
 
 
 @router.get("/{run_id}/episodes", response_model=list[EpisodeView])
