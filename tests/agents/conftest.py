@@ -28,6 +28,14 @@ def llm_server():
         yield server
 
 
+@pytest.fixture
+def server(llm_server):
+    """The test server with an empty script; each test must use every reply it scripts."""
+    llm_server.reset()
+    yield llm_server
+    assert llm_server.remaining == 0, "the planning round asked fewer times than scripted"
+
+
 @pytest.fixture(scope="package")
 def agent_stack(tmp_path_factory, llm_server):
     """Worker + web server on SQLite; the "openai" team reaches `llm_server` with a test key."""
@@ -44,6 +52,7 @@ def agent_stack(tmp_path_factory, llm_server):
         "LEARNINGFLOW_LLM_MAX_RETRIES": "1",
         "LEARNINGFLOW_LLM_BACKOFF_INITIAL_S": "0.01",
         "LEARNINGFLOW_LLM_BACKOFF_MAX_S": "0.05",
+        "LEARNINGFLOW_REPLAN_BACKOFF_S": "0.2",  # a failed auto round re-plans after 0.2 s, 0.4 s, ...
         "LEARNINGFLOW_LLM_PRICES": '{"test-model": {"prompt_per_1k": 0.5, "completion_per_1k": 1.5}}',
     }
     with running_stack(root / "data", env) as stack:

@@ -37,13 +37,6 @@ REWARD_CAUTIOUS = fenced_python(
 )
 
 
-@pytest.fixture
-def server(llm_server):
-    llm_server.reset()
-    yield llm_server
-    assert llm_server.remaining == 0, "the planning round asked fewer times than scripted"
-
-
 def _start(stack, **overrides) -> int:
     body = {"scenario": "merging", "total_episodes": 4, "stage_episodes": 2, "agent_team": "openai", **overrides}
     return stack.http.post("/api/runs", json=body).raise_for_status().json()["id"]
