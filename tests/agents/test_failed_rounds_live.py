@@ -5,6 +5,9 @@ itself with backoff and pauses with the reason after LEARNINGFLOW_REPLAN_MAX_ROU
 
 from __future__ import annotations
 
+from learningflow.cli.main import app
+from typer.testing import CliRunner
+
 from tests.agents.test_llm_team_live import _script, _settled, _start
 from tests.support.openai_server import NO_CODE_BLOCK, TWO_CODE_BLOCKS, WRONG_SIGNATURE
 
@@ -88,3 +91,20 @@ def test_an_auto_run_replans_with_backoff_then_pauses_with_the_reason(agent_stac
     body = {"keep_active_reward": True}
     assert agent_stack.http.post(f"/api/proposals/{proposals[-1]['id']}/approve", json=body).status_code == 200
     assert agent_stack.wait_state(run_id, "done")["episodes_done"] == 2
+
+
+def test_the_remote_cli_lists_a_failed_round_and_replans_it(agent_stack, server):
+    server.enqueue(*_script(FAILING))
+    run_id = _start(agent_stack)
+    _, failed = _failed(agent_stack, run_id)
+    token = agent_stack.http.post("/api/auth/tokens", json={"name": "failed-rounds"}).raise_for_status().json()
+    env = {"LEARNINGFLOW_URL": agent_stack.base_url, "LEARNINGFLOW_TOKEN": token["token"]}
+    listed = CliRunner().invoke(app, ["remote", "pending", "--run", str(run_id)], env=env)
+    assert listed.exit_code == 0 and str(failed["id"]) in listed.output and "failed: replan" in listed.output
+    replanned = CliRunner().invoke(app, ["remote", "replan", str(failed["id"]), "--team", "offline"], env=env)
+    assert replanned.exit_code == 0, replanned.output
+    run = agent_stack.wait_for(
+        lambda: (r := agent_stack.run(run_id))["latest_proposal"]["id"] != failed["id"] and r,
+        what="the re-planned round",
+    )
+    assert run["agent_team"] == "offline" and run["latest_proposal"]["status"] == "pending"

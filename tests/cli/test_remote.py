@@ -57,7 +57,7 @@ def test_review_loop_through_the_cli(sqlite_stack, tokens, tmp_path):
     assert stack.run(run_id)["state"] == "awaiting_review"
 
     no_comment = _cli(stack, admin, "reject", str(proposal))
-    assert no_comment.exit_code == 2 and "--comment" in no_comment.output
+    assert no_comment.exit_code == 2 and "--comment" in no_comment.output and "--next-cell" in no_comment.output
 
     paused = _cli(stack, admin, "control", str(run_id), "pause")
     assert paused.exit_code == 0 and "paused" in paused.output
@@ -77,6 +77,27 @@ def test_review_loop_through_the_cli(sqlite_stack, tokens, tmp_path):
     written = _cli(stack, viewer, "report", str(run_id), "--format", "md", "--output", str(target))
     assert written.exit_code == 0, written.output
     assert NAME in target.read_text()
+
+
+def test_steering_through_the_cli(sqlite_stack, tokens):
+    stack, admin = sqlite_stack, tokens["admin"]
+    started = _cli(stack, admin, "start", "--total-episodes", "2", "--stage-episodes", "1", "--approval-mode", "manual")
+    run_id = int(started.stdout.strip())
+    first = stack.wait_for(lambda: (p := stack.run(run_id)["latest_proposal"]) and p["status"] == "pending" and p)
+    rejected = _cli(stack, admin, "reject", str(first["id"]), "--next-cell", "low/normal", "--raise", "collision")
+    assert rejected.exit_code == 0, rejected.output
+    second = stack.wait_for(lambda: (p := stack.run(run_id)["latest_proposal"])["id"] != first["id"] and p)
+    assert (
+        second["curriculum_cell"] == "low/normal" and "Reviewer asked to raise collision" in second["reward_analysis"]
+    )
+    bad = _cli(stack, admin, "approve", str(second["id"]), "--cell", "moon/normal")
+    assert bad.exit_code == 1 and "curriculum_cell: unknown curriculum cell 'moon/normal'" in bad.output
+    approved = _cli(stack, admin, "approve", str(second["id"]), "--cell", "low/random", "--eps", "0")
+    assert approved.exit_code == 0, approved.output
+    (decision,) = [d for d in stack.run(run_id)["decisions"] if d["action"] != "reject"]
+    assert (decision["final_cell"], decision["eps"]) == ("low/random", 0.0)
+    unreadable = _cli(stack, admin, "approve", str(second["id"]), "--reward-file", "/nonexistent/reward.py")
+    assert unreadable.exit_code == 1 and "--reward-file /nonexistent/reward.py: cannot read it" in unreadable.output
 
 
 def test_whoami_and_server_validation_errors(sqlite_stack, tokens):

@@ -4,7 +4,18 @@ from __future__ import annotations
 
 import typer
 
-from learningflow.cli import bench, embedded, evaluate, experiment, remote, remote_experiment, reward, train, users
+from learningflow.cli import (
+    bench,
+    embedded,
+    evaluate,
+    experiment,
+    remote,
+    remote_experiment,
+    remote_review,  # noqa: F401 (registers pending, approve, reject, replan on `remote`)
+    reward,
+    train,
+    users,
+)
 from learningflow.rl.schedule import DEMO_REWARD_INTERVAL, DEMO_STAGE_EPISODES, DEMO_TOTAL_EPISODES
 
 app = typer.Typer(help="LearningFlow Studio: human-in-the-loop training of driving policies.", no_args_is_help=True)

@@ -253,63 +253,6 @@ def start(
     err.print(f"started run {r['id']} {r['name']!r} ({r['state']})", markup=False, highlight=False)
 
 
-def _pending(remote: Remote, run_id: int | None) -> list[tuple[dict, dict]]:
-    """(run, proposal) pairs a reviewer can act on now: pending, for the stage the run waits at."""
-    if run_id is None:
-        candidates = [r for r in remote.json("GET", "/api/runs", "list runs") if r["state"] == "awaiting_review"]
-    else:
-        candidates = [remote.json("GET", f"/api/runs/{run_id}", "read runs")]
-    found = []
-    for r in candidates:
-        if r["state"] != "awaiting_review":
-            continue
-        for p in remote.json("GET", f"/api/runs/{r['id']}/proposals", "read proposals"):
-            if p["status"] == "pending" and p["stage_index"] == r["stages_done"]:
-                found.append((r, p))
-    return found
-
-
-@app.command()
-def pending(
-    ctx: typer.Context,
-    run: Annotated[int | None, typer.Option("--run", help="Only this run (default: every run).")] = None,
-) -> None:
-    """List the proposals awaiting review (approve or reject them by id)."""
-    try:
-        found = _pending(_remote(ctx), run)
-    except RemoteError as exc:
-        _fail(str(exc))
-    if not found:
-        out.print("no proposal awaits review" + (f" in run {run}" if run is not None else ""))
-        return
-    table = Table("proposal", "run", "name", "stage", "cell", "team")
-    for r, p in found:
-        table.add_row(*_cells(p["id"], r["id"], r["name"], p["stage_index"], p["curriculum_cell"], p["team_label"]))
-    out.print(table)
-
-
-@app.command()
-def approve(
-    ctx: typer.Context,
-    proposal: Annotated[int, typer.Argument(help="Proposal id (see `remote pending`).")],
-    comment: Annotated[str, typer.Option(help="Optional note for the audit trail.")] = "",
-) -> None:
-    """Approve a proposal as it is; the run trains its next stage."""
-    body = _call(ctx, "POST", f"/api/proposals/{proposal}/approve", "approve proposals", json={"comment": comment})
-    out.print(f"approved proposal {proposal}; stage {body['stage_index']} trains next", markup=False, highlight=False)
-
-
-@app.command()
-def reject(
-    ctx: typer.Context,
-    proposal: Annotated[int, typer.Argument(help="Proposal id (see `remote pending`).")],
-    comment: Annotated[str, typer.Option(help="Required: what the agents should change.")],
-) -> None:
-    """Reject a proposal with a comment; the agents propose again with it."""
-    _call(ctx, "POST", f"/api/proposals/{proposal}/reject", "reject proposals", json={"comment": comment})
-    out.print(f"rejected proposal {proposal}", markup=False, highlight=False)
-
-
 @app.command()
 def control(
     ctx: typer.Context,
