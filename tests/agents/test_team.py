@@ -143,3 +143,13 @@ def test_llm_teams_read_their_settings_from_the_environment(monkeypatch, tmp_pat
     path.write_text('[{"role": "curriculum_analysis", "response": "ok"}]')
     monkeypatch.setenv("LEARNINGFLOW_LLM_REPLAY_TRANSCRIPT", str(path))
     assert get_team("replay").label == "LLM team (replay: qwen2.5-coder)"
+
+
+def test_an_llm_reward_identical_to_the_active_one_is_said_unchanged():
+    active = default_reward_code("merging")
+    team = ProviderTeam(ReplayProvider(_transcript(PLAIN_TEXT, CURRICULUM_JSON, PLAIN_TEXT, fenced_python(active))))
+    draft = plan_proposal(_ctx(), team)
+    assert draft.error == "" and draft.reward_code.strip() == active.strip()
+    assert draft.reward_analysis.startswith("**Unchanged:** the proposed reward is identical to the active reward")
+    changed = ProviderTeam(ReplayProvider(_transcript(PLAIN_TEXT, CURRICULUM_JSON, PLAIN_TEXT, REWARD_OK)))
+    assert "Unchanged" not in plan_proposal(_ctx(), changed).reward_analysis

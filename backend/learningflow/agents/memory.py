@@ -40,6 +40,8 @@ class StageSummary:
     ret: Stat
     components: dict[str, Stat]
     reward_code_hash: str = ""
+    # Eureka-style feedback: Pearson correlation of each component's episode sum with success (None: constant)
+    success_correlation: dict[str, float | None] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -122,6 +124,8 @@ def summarize_stage(index: int, cell: str, episodes: Sequence[dict], code_hash: 
         by_cell[c] = {o: sum(e["outcome"] == o for e in sub) / len(sub) for o in OUTCOMES}
     names = sorted({k for e in episodes for k in e["components"]})
     components = {k: Stat.of([e["components"].get(k, 0.0) for e in episodes]) for k in names}
+    success = [e["outcome"] == "success" for e in episodes]
+    correlation = {k: correlation_with(success, [e["components"].get(k, 0.0) for e in episodes]) for k in names}
     return StageSummary(
         index=index,
         cell=cell,
@@ -131,4 +135,14 @@ def summarize_stage(index: int, cell: str, episodes: Sequence[dict], code_hash: 
         ret=Stat.of([e["ret"] for e in episodes]),
         components=components,
         reward_code_hash=code_hash,
+        success_correlation=correlation,
     )
+
+
+def correlation_with(flags: Sequence[bool], values: Sequence[float]) -> float | None:
+    """Pearson correlation of per-episode values with a 0/1 outcome (the point-biserial correlation); None
+    when either side is constant (no episode succeeded, or the term never changed), where it is undefined."""
+    x, y = np.asarray(values, dtype=float), np.asarray(flags, dtype=float)
+    if x.size < 2 or np.ptp(x) == 0 or np.ptp(y) == 0:
+        return None
+    return float(np.corrcoef(x, y)[0, 1])

@@ -29,6 +29,8 @@ from learningflow.sim.reward_state import accessible_variables_listing
 from learningflow.sim.scenarios import get_scenario
 
 PREVIOUS_REWARD_VERSIONS = 2  # earlier reward programs quoted in full in the reward reflection
+# Said above an LLM's reward analysis when its program is the active one: whatever the analysis lists, nothing changed.
+UNCHANGED = "**Unchanged:** the proposed reward is identical to the active reward; no adjustment below was made."
 
 
 @dataclass
@@ -294,6 +296,8 @@ def plan_proposal(ctx: PlanningContext, responder: Responder, ranker: Ranker | N
         rank_candidates(candidates, cell, ranker, calls)
     valid = sorted((c for c in candidates if not c.error), key=lambda c: (c.rank or 0, c.index))
     reward_error = "" if valid else candidates[-1].error
+    if valid and responder.is_llm and valid[0].code.strip() == ctx.active_reward_code.strip():
+        rew_analysis = f"{UNCHANGED}\n\n{rew_analysis}"  # the rule-based team says so itself
     return ProposalDraft(
         cell=cell,
         curriculum_analysis=cur_analysis,
