@@ -78,6 +78,7 @@ def test_raise_moves_the_weight_up_and_keep_leaves_the_code_byte_identical(agent
     assert third["diff"] == ""
     assert "Unchanged: the proposed reward is the active reward" in third["reward_analysis"]
     assert "raised" not in third["reward_analysis"]
+    assert "Stage 0, correlation of each term with success (which terms track the task): " in third["reward_analysis"]
 
 
 def test_a_cell_override_trains_the_chosen_cell_and_is_an_audited_curriculum_edit(agent_stack):
