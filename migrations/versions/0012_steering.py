@@ -1,4 +1,5 @@
-"""steering: a reviewer's curriculum choice, eps and structured feedback on each decision
+"""steering: a reviewer's curriculum choice, eps and structured feedback on each decision; preferences
+between recorded episodes, which may be played by a reward candidate's short-evaluation policy
 
 Revision ID: 0012_steering
 Revises: 0011_experiment
@@ -30,9 +31,35 @@ def upgrade() -> None:
         "UPDATE decision SET proposed_cell = (SELECT curriculum_cell FROM proposal WHERE proposal.id = decision.proposal_id)"
     )
     op.execute("UPDATE decision SET final_cell = proposed_cell WHERE action <> 'reject'")
+    with op.batch_alter_table("replay") as batch:
+        batch.add_column(sa.Column("proposal_id", sa.Integer(), nullable=True))
+        batch.add_column(sa.Column("candidate", sa.Integer(), nullable=True))
+        batch.create_foreign_key("fk_replay_proposal_id", "proposal", ["proposal_id"], ["id"])
+    op.create_table(
+        "preference",
+        sa.Column("id", sa.Integer(), nullable=False),
+        sa.Column("run_id", sa.Integer(), nullable=False),
+        sa.Column("better_id", sa.Integer(), nullable=False),
+        sa.Column("worse_id", sa.Integer(), nullable=False),
+        sa.Column("tags", sa.JSON(), nullable=False),
+        sa.Column("comment", sa.Text(), nullable=False),
+        sa.Column("actor", sqlmodel.sql.sqltypes.AutoString(length=100), nullable=False),
+        sa.Column("created_at", sa.DateTime(), nullable=False),
+        sa.ForeignKeyConstraint(["run_id"], ["run.id"]),
+        sa.ForeignKeyConstraint(["better_id"], ["replay.id"]),
+        sa.ForeignKeyConstraint(["worse_id"], ["replay.id"]),
+        sa.PrimaryKeyConstraint("id"),
+    )
+    op.create_index("ix_preference_run_id", "preference", ["run_id"], unique=False)
 
 
 def downgrade() -> None:
+    op.drop_index("ix_preference_run_id", table_name="preference")
+    op.drop_table("preference")
+    with op.batch_alter_table("replay") as batch:
+        batch.drop_constraint("fk_replay_proposal_id", type_="foreignkey")
+        batch.drop_column("candidate")
+        batch.drop_column("proposal_id")
     with op.batch_alter_table("decision") as batch:
         batch.drop_column("feedback")
         batch.drop_column("eps")

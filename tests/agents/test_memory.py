@@ -38,5 +38,6 @@ def test_a_stage_summary_carries_the_correlations_and_the_reflection_shows_them(
     # sd_x = sqrt(75 / 4), sd_y = .5 -> r = .625 / (sqrt(18.75) * .5) = 1 / sqrt(3)
     assert stage.success_correlation["collision"] == pytest.approx(1 / np.sqrt(3))
     assert stage.success_correlation["progress"] > 0.9  # progress tracks success here
-    text = render("reward_reflection.j2", stages=[asdict(stage)], reward_versions=[], reward_version_count=0)
+    context = {"reward_versions": [], "reward_version_count": 0, "preferences": [], "preference_tags": {}}
+    text = render("reward_reflection.j2", stages=[asdict(stage)], **context)
     assert "collision: -10.0 / -2.5 / 0.0, trend" in text and "correlation with success 0.58" in text

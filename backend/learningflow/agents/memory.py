@@ -73,6 +73,18 @@ class ReviewerNote:
 
 
 @dataclass(frozen=True)
+class PreferenceNote:
+    """A reviewer preferred one recorded episode to another: each described as 'stage 3, low/normal, seed 0,
+    success' (or 'reward candidate 1 of proposal 7, ...'), with the tags and comment given."""
+
+    reviewer: str
+    better: str
+    worse: str
+    tags: tuple[str, ...] = ()
+    comment: str = ""
+
+
+@dataclass(frozen=True)
 class RewardVersion:
     """The reward code a stage trained under, and who wrote its final form."""
 
@@ -100,6 +112,16 @@ class Memory:
     reward_versions: list[RewardVersion] = field(default_factory=list)
     feedback: list[ReviewerNote] = field(default_factory=list)
     analyses: list[Analysis] = field(default_factory=list)  # earlier analysis texts, oldest first
+    preferences: list[PreferenceNote] = field(default_factory=list)  # a reviewer's episode comparisons, oldest first
+
+    @property
+    def preference_tags(self) -> dict[str, int]:
+        """How often the reviewer gave each tag to a comparison: which behaviours matter to them, most used first."""
+        counts: dict[str, int] = {}
+        for note in self.preferences:
+            for tag in note.tags:
+                counts[tag] = counts.get(tag, 0) + 1
+        return dict(sorted(counts.items(), key=lambda kv: (-kv[1], kv[0])))
 
     @property
     def cell_history(self) -> list[str]:

@@ -29,6 +29,7 @@ from learningflow.sim.reward_state import accessible_variables_listing
 from learningflow.sim.scenarios import get_scenario
 
 PREVIOUS_REWARD_VERSIONS = 2  # earlier reward programs quoted in full in the reward reflection
+PREFERENCES_SHOWN = 10  # the reviewer's latest episode comparisons quoted in the reflections (tags: all counted)
 # Said above an LLM's reward analysis when its program is the active one: whatever the analysis lists, nothing changed.
 UNCHANGED = "**Unchanged:** the proposed reward is identical to the active reward; no adjustment below was made."
 
@@ -142,6 +143,8 @@ def prompt_context(ctx: PlanningContext) -> dict:
         "total_stages": ctx.total_stages,
         "stages": [asdict(s) for s in memory.stages],
         "reviewer_notes": [{**asdict(n), "structured": n.structured} for n in memory.feedback],
+        "preferences": [asdict(p) for p in memory.preferences[-PREFERENCES_SHOWN:]],
+        "preference_tags": memory.preference_tags,
         "reward_versions": [asdict(v) for v in memory.reward_versions[-PREVIOUS_REWARD_VERSIONS:]],
         "reward_version_count": len(memory.reward_versions),
         "previous_curriculum_analysis": previous.curriculum if previous else "",

@@ -82,40 +82,45 @@ def record_episode(checkpoint: Path, scenario: str, cell: str, seed: int) -> dic
         env.close()
 
 
-def store_replay(run_id: int, stage_index: int | None = None, cell: str | None = None, seed: int = 0):
-    """Record one episode of a stage's checkpoint (default: the latest) in a cell (default: the stage's)
-    and keep it; the same (stage, cell, seed) is recorded once."""
+def store_replay(
+    run_id: int,
+    stage_index: int | None = None,
+    cell: str | None = None,
+    seed: int = 0,
+    proposal_id: int | None = None,
+    candidate: int | None = None,
+):
+    """Record one episode and keep it: of a stage's checkpoint (default: the latest) in a cell (default: the
+    stage's), or of a reward candidate's short-evaluation policy (in the proposal's cell); recorded once each."""
     from sqlmodel import select
 
     from learningflow import runs
     from learningflow.sim.curriculum import all_cell_keys
     from learningflow.store.db import session_scope
-    from learningflow.store.models import Checkpoint, Proposal, Replay, Stage
+    from learningflow.store.models import Replay
 
     with session_scope() as session:
         run = runs.get_run(session, run_id)
-        query = select(Checkpoint).where(Checkpoint.run_id == run_id)
-        if stage_index is not None:
-            query = query.where(Checkpoint.stage_index == stage_index)
-        checkpoint = session.exec(query.order_by(Checkpoint.stage_index.desc())).first()
-        if checkpoint is None:
-            which = f"stage {stage_index}" if stage_index is not None else "any stage"
-            raise runs.Conflict(f"run {run_id} has no checkpoint for {which} yet; replay a trained stage")
-        stage = session.exec(select(Stage).where(Stage.run_id == run_id, Stage.index == checkpoint.stage_index)).first()
-        cell = cell or (stage and session.get(Proposal, stage.proposal_id).curriculum_cell) or run.active_cell
+        if proposal_id is not None:
+            path, index, default_cell = _candidate_policy(session, run, proposal_id, candidate)
+        else:
+            path, index, default_cell = _stage_policy(session, run, stage_index)
+        cell = cell or default_cell
         if cell not in all_cell_keys():
             raise runs.WorkflowError(f"unknown cell {cell!r}; valid cells: {', '.join(all_cell_keys())}")
         existing = session.exec(
             select(Replay).where(
                 Replay.run_id == run_id,
-                Replay.stage_index == checkpoint.stage_index,
+                Replay.stage_index == index,
                 Replay.cell == cell,
                 Replay.seed == seed,
+                Replay.proposal_id == proposal_id,
+                Replay.candidate == candidate,
             )
         ).first()
         if existing is not None:
             return existing
-        path, scenario, index = checkpoint.path, run.scenario, checkpoint.stage_index
+        scenario = run.scenario
     data = record_episode(Path(path), scenario, cell, seed)
     with session_scope() as session:
         replay = Replay(
@@ -126,8 +131,48 @@ def store_replay(run_id: int, stage_index: int | None = None, cell: str | None =
             outcome=data["outcome"],
             frames=len(data["frames"]),
             data=data,
+            proposal_id=proposal_id,
+            candidate=candidate,
         )
         session.add(replay)
         session.flush()
         session.refresh(replay)
         return replay
+
+
+def _stage_policy(session, run, stage_index: int | None) -> tuple[str, int, str]:
+    """Checkpoint path, stage and cell of a trained stage (default: the latest)."""
+    from sqlmodel import select
+
+    from learningflow import runs
+    from learningflow.store.models import Checkpoint, Proposal, Stage
+
+    query = select(Checkpoint).where(Checkpoint.run_id == run.id)
+    if stage_index is not None:
+        query = query.where(Checkpoint.stage_index == stage_index)
+    checkpoint = session.exec(query.order_by(Checkpoint.stage_index.desc())).first()
+    if checkpoint is None:
+        which = f"stage {stage_index}" if stage_index is not None else "any stage"
+        raise runs.Conflict(f"run {run.id} has no checkpoint for {which} yet; replay a trained stage")
+    stage = session.exec(select(Stage).where(Stage.run_id == run.id, Stage.index == checkpoint.stage_index)).first()
+    cell = (stage and session.get(Proposal, stage.proposal_id).curriculum_cell) or run.active_cell
+    return checkpoint.path, checkpoint.stage_index, cell
+
+
+def _candidate_policy(session, run, proposal_id: int, candidate: int | None) -> tuple[str, int, str]:
+    """The kept short-evaluation policy of reward candidate `candidate` of a proposal of this run."""
+    from learningflow import runs
+    from learningflow.store.models import Proposal
+
+    proposal = runs.get_row(session, Proposal, proposal_id, "proposal")
+    if proposal.run_id != run.id:
+        raise runs.Invalid(f"proposal_id: proposal {proposal_id} is of run {proposal.run_id}, not run {run.id}")
+    by_index = {c["index"]: c for c in proposal.candidates or []}
+    kept = (by_index.get(candidate) or {}).get("evaluation", {}).get("checkpoint")
+    if not kept or not Path(kept).exists():
+        have = sorted(i for i, c in by_index.items() if c.get("evaluation", {}).get("checkpoint"))
+        raise runs.Invalid(
+            f"candidate: proposal {proposal_id} has no kept short-evaluation policy for candidate {candidate} "
+            f"(candidates with one: {', '.join(map(str, have)) or 'none: only rounds that rank K > 1 keep them'})"
+        )
+    return kept, proposal.stage_index, proposal.curriculum_cell

@@ -8,7 +8,7 @@ memory from the stored rows), `planning`, `review`, `recovery` (failed rounds), 
 
 from learningflow.runs.controls import control_run
 from learningflow.runs.dispatch import Dispatcher
-from learningflow.runs.errors import Conflict, NotFound, RejectedEdit, WorkflowError, get_row, get_run
+from learningflow.runs.errors import Conflict, Invalid, NotFound, RejectedEdit, WorkflowError, get_row, get_run
 from learningflow.runs.memory import build_memory
 from learningflow.runs.planning import create_run, plan
 from learningflow.runs.recovery import replan
@@ -20,6 +20,7 @@ __all__ = [
     "TERMINAL_STATES",
     "Conflict",
     "Dispatcher",
+    "Invalid",
     "NotFound",
     "RejectedEdit",
     "WorkflowError",

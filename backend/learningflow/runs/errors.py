@@ -27,6 +27,12 @@ class Conflict(WorkflowError):
     status_code = 409
 
 
+class Invalid(WorkflowError):
+    """A well-formed body naming something unusable here (another run's episode, a missing reward): 422."""
+
+    status_code = 422
+
+
 class RejectedEdit(WorkflowError):
     """A reviewer's edited reward failed its checks; the errors carry editor line numbers."""
 

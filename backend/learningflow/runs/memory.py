@@ -4,9 +4,26 @@ from __future__ import annotations
 
 from sqlmodel import Session, col, select
 
-from learningflow.agents.memory import Analysis, Memory, ReviewerNote, RewardVersion, summarize_stage
+from learningflow.agents.memory import (
+    Analysis,
+    Memory,
+    PreferenceNote,
+    ReviewerNote,
+    RewardVersion,
+    summarize_stage,
+)
 from learningflow.reward import code_hash, unified_diff
-from learningflow.store.models import Decision, DecisionAction, Episode, Proposal, Run, Stage, StageState
+from learningflow.store.models import (
+    Decision,
+    DecisionAction,
+    Episode,
+    Preference,
+    Proposal,
+    Replay,
+    Run,
+    Stage,
+    StageState,
+)
 
 
 def approval_of(session: Session, proposal_id: int) -> Decision | None:
@@ -69,4 +86,25 @@ def build_memory(session: Session, run: Run) -> Memory:
         if proposal.curriculum_analysis or proposal.reward_analysis:
             analysis = Analysis(proposal.stage_index, proposal.curriculum_analysis, proposal.reward_analysis)
             memory.analyses.append(analysis)
+    for preference in session.exec(select(Preference).where(Preference.run_id == run.id).order_by(Preference.id)):
+        better, worse = session.get(Replay, preference.better_id), session.get(Replay, preference.worse_id)
+        memory.preferences.append(
+            PreferenceNote(
+                reviewer=preference.actor,
+                better=describe_episode(better),
+                worse=describe_episode(worse),
+                tags=tuple(preference.tags),
+                comment=preference.comment,
+            )
+        )
     return memory
+
+
+def describe_episode(replay: Replay) -> str:
+    """A recorded episode in a line: whose policy played it, where, and how it ended."""
+    who = (
+        f"reward candidate {replay.candidate} of the stage-{replay.stage_index} round"
+        if replay.proposal_id is not None
+        else f"stage {replay.stage_index}"
+    )
+    return f"{who}, {replay.cell}, seed {replay.seed}, {replay.outcome}"

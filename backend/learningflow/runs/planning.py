@@ -19,6 +19,7 @@ from learningflow.runs.memory import build_memory
 from learningflow.runs.recovery import AUTO, after_failure
 from learningflow.runs.review import approve
 from learningflow.runs.state import at_boundary, needs_person, set_state
+from learningflow.runs.training import checkpoint_path
 from learningflow.schemas import RunCreate
 from learningflow.sim.scenarios import default_reward_code
 from learningflow.store.db import session_scope
@@ -166,6 +167,7 @@ def _ranker(session: Session, run: Run, schedule: RunSchedule) -> ShortEvaluatio
         episodes=run.rank_episodes,
         eps=0.0,
         seed=schedule.stage_seed(run.seed, run.stages_done),
+        keep_dir=checkpoint_path(run.id, run.stages_done).parent / "candidates" / f"stage{run.stages_done}",
     )
 
 

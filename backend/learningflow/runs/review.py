@@ -10,7 +10,7 @@ from learningflow import events
 from learningflow.reward import check_edit, code_hash, unified_diff
 from learningflow.reward.components import component_names
 from learningflow.runs.dispatch import Dispatcher
-from learningflow.runs.errors import Conflict, RejectedEdit, WorkflowError, get_row, get_run
+from learningflow.runs.errors import Conflict, Invalid, RejectedEdit, get_row, get_run
 from learningflow.runs.state import (
     TERMINAL_STATES,
     needs_person,
@@ -32,12 +32,6 @@ from learningflow.store.models import (
     Stage,
     utcnow,
 )
-
-
-class Incomplete(WorkflowError):
-    """A failed round approved without what it lacks (a cell, a reward): the body must supply it."""
-
-    status_code = 422
 
 
 def claim_pending(session: Session, proposal_id: int, new_status: ProposalStatus) -> tuple[Proposal, Run]:
@@ -85,13 +79,13 @@ def _final_choice(proposal: Proposal, run: Run, choice: Approve, edited: bool) -
     elif proposal.reward_code.strip():
         code = proposal.reward_code
     else:
-        raise Incomplete(
+        raise Invalid(
             f"proposal {proposal.id} failed before it had a valid reward ({proposal.error or 'no reward'}); "
             "approve it with your own reward_code, or with keep_active_reward: true to train on the active reward"
         )
     cell = choice.curriculum_cell or proposal.curriculum_cell
     if not cell:
-        raise Incomplete(
+        raise Invalid(
             f"proposal {proposal.id} failed before it chose a curriculum cell; approve it with curriculum_cell "
             f"(one of {', '.join(all_cell_keys())})"
         )
@@ -177,7 +171,7 @@ def feedback_problem(run: Run, proposal: Proposal, feedback: Feedback) -> None:
     known = list(dict.fromkeys(component_names(run.active_reward_code) + component_names(proposal.reward_code)))
     unknown = sorted(set(feedback.components) - set(known))
     if unknown:
-        raise Incomplete(
+        raise Invalid(
             f"feedback.components: unknown component(s) {', '.join(map(repr, unknown))}; the rewards' "
             f"components: {', '.join(known) or 'none found'}"
         )

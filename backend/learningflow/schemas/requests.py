@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Annotated, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationInfo, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationInfo, field_validator, model_validator
 
 from learningflow.rl.evaluation import CELL_SEED_STRIDE, EVAL_SEED_BASE, seed_ranges
 from learningflow.rl.presets import GRID_PRESETS, METHODS
@@ -197,11 +197,40 @@ class EvaluationRequest(RequestBody):
 
 
 class ReplayCreate(RequestBody):
-    """Which stage's checkpoint to replay (default: the latest), in which cell (default: the stage's), seed."""
+    """Which policy to replay: a stage's checkpoint (default: the latest) or a reward candidate's short-evaluation
+    policy (proposal_id and candidate); in which cell (default: the stage's or proposal's), with which seed."""
 
     stage_index: int | None = Field(default=None, ge=0)
     cell: str | None = None
     seed: int = Field(default=0, ge=0, le=2**31 - 1)
+    proposal_id: int | None = Field(default=None, ge=1)
+    candidate: int | None = Field(default=None, ge=0)
+
+    @model_validator(mode="after")
+    def _candidate_of_a_proposal(self) -> ReplayCreate:
+        if (self.proposal_id is None) != (self.candidate is None):
+            raise ValueError("give proposal_id and candidate together (a reward candidate's policy), or neither")
+        return self
+
+
+PREFERENCE_TAGS = ("too timid", "unsafe gap", "good merge", "smooth", "hesitant", "aggressive lane change")
+
+
+class PreferenceCreate(RequestBody):
+    """Which of two recorded episodes of the run is better, with optional tags (suggested: PREFERENCE_TAGS)."""
+
+    better: int = Field(ge=1, description="replay id of the better episode")
+    worse: int = Field(ge=1, description="replay id of the worse episode")
+    tags: list[Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=40)]] = Field(
+        default_factory=list, max_length=10
+    )
+    comment: str = Field(default="", max_length=2_000)
+
+    @model_validator(mode="after")
+    def _two_episodes(self) -> PreferenceCreate:
+        if self.better == self.worse:
+            raise ValueError("better and worse must be two different replays")
+        return self
 
 
 class TokenCreate(RequestBody):

@@ -284,6 +284,22 @@ class ReplayView(BaseModel):
     seed: int
     outcome: str
     frames: int
+    proposal_id: int | None = Field(description="with candidate: played by that reward candidate's policy")
+    candidate: int | None
+    label: str = Field(description="how the page names it: id, policy, cell, seed, outcome, frames")
+    created_at: IsoTime
+
+
+class PreferenceView(BaseModel):
+    """A reviewer's choice between two recorded episodes of a run."""
+
+    id: int
+    run_id: int
+    better: ReplayView
+    worse: ReplayView
+    tags: list[str]
+    comment: str
+    actor: str
     created_at: IsoTime
 
 

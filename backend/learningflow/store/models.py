@@ -205,6 +205,22 @@ class Replay(SQLModel, table=True):
     outcome: str = Field(max_length=10)
     frames: int = 0
     data: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))  # lanes, frames, vehicle size
+    # set when the episode was played by a reward candidate's short-evaluation policy, not a stage's checkpoint
+    proposal_id: int | None = Field(default=None, foreign_key="proposal.id")
+    candidate: int | None = None
+    created_at: datetime = Field(default_factory=utcnow)
+
+
+class Preference(SQLModel, table=True):
+    """A reviewer's choice between two recorded episodes of a run: which is better, with optional tags."""
+
+    id: int | None = Field(default=None, primary_key=True)
+    run_id: int = Field(foreign_key="run.id", index=True)
+    better_id: int = Field(foreign_key="replay.id")
+    worse_id: int = Field(foreign_key="replay.id")
+    tags: list = Field(default_factory=list, sa_column=Column(JSON, nullable=False, default=list))
+    comment: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
+    actor: str = Field(max_length=100)
     created_at: datetime = Field(default_factory=utcnow)
 
 

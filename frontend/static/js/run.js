@@ -107,7 +107,7 @@
     const res = await fetch(`/runs/${runId}`).catch(() => null); // offline: the next event retries
     if (!res || !res.ok) return;
     const doc = new DOMParser().parseFromString(await res.text(), "text/html");
-    for (const id of ["audit-box", "proposals-box", "calls-box", "evaluation-box"]) {
+    for (const id of ["audit-box", "proposals-box", "calls-box", "evaluation-box", "preferences-box"]) {
       const fresh = doc.getElementById(id);
       const old = $(id);
       if (fresh && old && fresh.innerHTML !== old.innerHTML) old.replaceWith(fresh);
@@ -208,6 +208,7 @@
     source.addEventListener("proposal", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
     source.addEventListener("decision", (ev) => { track(ev); refreshProposal(); refreshAudit(); stamp(); });
     source.addEventListener("control", (ev) => { track(ev); refreshAudit(); refreshProposal(); stamp(); });
+    source.addEventListener("preference", (ev) => { track(ev); refreshAudit(); stamp(); });
     source.addEventListener("evaluation", (ev) => {
       track(ev); refreshAudit(); $("evaluate-status").textContent = "evaluation stored"; stamp();
     });

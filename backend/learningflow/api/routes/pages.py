@@ -12,6 +12,7 @@ from sqlalchemy import func
 from sqlmodel import Session, select
 
 from learningflow.api.deps import DispatcherDep, SessionDep
+from learningflow.api.routes.preferences import run_preferences
 from learningflow.api.routes.reports import replay_view
 from learningflow.api.templating import templates
 from learningflow.reports import compare
@@ -32,6 +33,7 @@ from learningflow.rl.presets import PRESETS
 from learningflow.rl.settings import ALGORITHMS
 from learningflow.runs import WorkflowError, create_run, get_row, get_run
 from learningflow.schemas import RunCreate
+from learningflow.schemas.requests import PREFERENCE_TAGS
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
 from learningflow.store.models import Proposal, Replay, Run, RunEvent
@@ -123,6 +125,14 @@ async def create_run_form(request: Request, session: SessionDep, dispatcher: Dis
     return RedirectResponse(f"/runs/{run.id}", status_code=303)
 
 
+def candidate_policies(proposal: Proposal | None) -> list[dict]:
+    """The latest proposal's reward candidates whose short-evaluation policy was kept (replayable)."""
+    if proposal is None:
+        return []
+    kept = [c for c in proposal.candidates or [] if (c.get("evaluation") or {}).get("checkpoint")]
+    return [{"proposal_id": proposal.id, "index": c["index"]} for c in kept]
+
+
 def last_event_id(session: Session, run_id: int) -> int:
     return session.exec(select(func.max(RunEvent.id)).where(RunEvent.run_id == run_id)).one() or 0
 
@@ -148,6 +158,9 @@ def run_page(run_id: int, request: Request, session: SessionDep):
             "calls": [agent_call_view(c) for c in run_agent_calls(session, run_id)],
             "evaluation": evaluation_view(session, run_id),
             "replays": [replay_view(r) for r in session.exec(select(Replay).where(Replay.run_id == run_id)).all()],
+            "preferences": run_preferences(session, run_id),
+            "preference_tags": PREFERENCE_TAGS,
+            "candidate_policies": candidate_policies(proposal),
             "cells": all_cell_keys(),
             "series_json": json.dumps(run_series(session, run_id)),
             "after": after,

@@ -87,6 +87,16 @@ def compare_report_pdf(session: SessionDep, runs: RunsQuery = []) -> Response:  
     return Response(pdf, media_type="application/pdf", headers=_compare_name(runs, "pdf"))
 
 
+def replay_label(r: Replay) -> str:
+    """How a recorded episode is named on the page: id, whose policy, cell, seed, outcome, length."""
+    who = (
+        f"candidate #{r.candidate} of proposal {r.proposal_id}"
+        if r.proposal_id is not None
+        else f"stage {r.stage_index}"
+    )
+    return f"#{r.id} · {who} · {r.cell} · seed {r.seed} · {r.outcome} · {r.frames} frames"
+
+
 def replay_view(r: Replay, with_data: bool = False) -> dict:
     view = {
         "id": r.id,
@@ -96,6 +106,9 @@ def replay_view(r: Replay, with_data: bool = False) -> dict:
         "seed": r.seed,
         "outcome": r.outcome,
         "frames": r.frames,
+        "proposal_id": r.proposal_id,
+        "candidate": r.candidate,
+        "label": replay_label(r),
         "created_at": r.created_at.isoformat(),
     }
     return {**view, "data": r.data} if with_data else view
@@ -113,7 +126,7 @@ def create_replay(run_id: int, body: ReplayCreate) -> dict:
     """Play one episode of a stage's checkpoint (deterministic policy) and store it for the replay viewer."""
     from learningflow.reports.replay import store_replay
 
-    return replay_view(store_replay(run_id, body.stage_index, body.cell, body.seed))
+    return replay_view(store_replay(run_id, body.stage_index, body.cell, body.seed, body.proposal_id, body.candidate))
 
 
 @router.get("/api/replays/{replay_id}", response_model=ReplayDetail)
