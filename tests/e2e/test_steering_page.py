@@ -30,3 +30,37 @@ def test_override_the_cell_in_the_grid_and_approve(browser, sqlite_stack):
     (decision,) = sqlite_stack.run(run_id)["decisions"]
     assert decision["comment"] == "low density straight away" and decision["final_cell"] == "low/normal"
     assert errors == []
+
+
+def test_compare_two_replays_side_by_side_and_mark_the_better(browser, sqlite_stack):
+    run_id = new_run(sqlite_stack, total_episodes=2, stage_episodes=2)
+    proposal = sqlite_stack.run(run_id)["latest_proposal"]
+    sqlite_stack.http.post(f"/api/proposals/{proposal['id']}/approve", json={}).raise_for_status()
+    sqlite_stack.wait_state(run_id, "done", timeout=180)
+    left, right = (
+        sqlite_stack.http.post(f"/api/runs/{run_id}/replays", json={"seed": s}, timeout=120).raise_for_status().json()
+        for s in (3, 4)
+    )
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
+    expect(page.locator("#preferences-empty")).to_be_visible()
+    page.select_option("#compare-left", str(left["id"]))
+    page.select_option("#compare-right", str(right["id"]))
+    page.locator("#compare-open").click()
+    expect(page.locator("#replay-second")).to_be_visible()
+    expect(page.locator("#replay-caption-1")).to_contain_text(f"#{right['id']}")
+    page.locator("#replay-play").click()  # one play button drives both canvases
+    expect(page.locator("#replay-canvas")).not_to_have_attribute("data-frame", "0", timeout=10_000)
+    expect(page.locator("#replay-canvas-2")).not_to_have_attribute("data-frame", "0")
+    page.locator(".prefer-tag[value='too timid']").check()
+    page.fill("#prefer-comment", "the left one merges earlier")
+    page.locator("#prefer-left").click()
+    expect(page.locator("#prefer-result")).to_have_text("Stored: left is better.")
+    expect(page.locator("#preferences")).to_contain_text("too timid", timeout=30_000)  # shown live
+    (stored,) = sqlite_stack.http.get(f"/api/runs/{run_id}/preferences").json()
+    assert (stored["better"]["id"], stored["worse"]["id"]) == (left["id"], right["id"])
+    assert stored["tags"] == ["too timid"] and stored["comment"] == "the left one merges earlier"
+    assert errors == []

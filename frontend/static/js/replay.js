@@ -110,6 +110,7 @@
     const body = { better: leftIsBetter ? left : right, worse: leftIsBetter ? right : left, tags, comment: $("prefer-comment").value };
     const res = await post(`/api/runs/${runId}/preferences`, body);
     $("prefer-result").textContent = res.ok ? `Stored: ${leftIsBetter ? "left" : "right"} is better.` : window.LFApi.describe(res);
+    if (res.ok && window.LFRunPage) await window.LFRunPage.refresh();
   }
 
   // Enter in a field of the form records nothing and must not navigate (the button records).

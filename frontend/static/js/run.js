@@ -114,6 +114,9 @@
     }
   }
 
+  // The replay panel refreshes the preference list after a choice (an ended run has no event stream).
+  window.LFRunPage = Object.freeze({ refresh: refreshAudit });
+
   async function control(path, method, body) {
     $("control-error").textContent = "";
     const res = await fetch(path, { method, headers: { "Content-Type": "application/json" }, body: JSON.stringify(body) })
