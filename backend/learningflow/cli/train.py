@@ -30,7 +30,8 @@ class LocalDispatcher:
         self.tasks: deque[tuple] = deque()
 
     def plan(self, run_id: int, delay_s: float = 0.0) -> None:
-        self.tasks.append(("plan", run_id, delay_s))
+        time.sleep(delay_s)  # a failed round's backoff: this process has nothing else to do meanwhile
+        self.tasks.append(("plan", run_id))
 
     def train(self, run_id: int, stage_index: int) -> None:
         self.tasks.append(("train", run_id, stage_index))
@@ -41,9 +42,7 @@ class LocalDispatcher:
         while self.tasks:
             kind, *args = self.tasks.popleft()
             if kind == "plan":
-                run_id, delay_s = args
-                time.sleep(delay_s)  # a failed round's backoff: nothing else runs in this process meanwhile
-                runs.plan(run_id, self)
+                runs.plan(*args, self)
             else:
                 runs.run_stage(*args, self)
 
