@@ -60,3 +60,22 @@ def test_unknown_scenario_is_a_usage_error(tmp_path: Path) -> None:
     result = runner.invoke(app, ["check", str(path), "--scenario", "nowhere"])
     assert result.exit_code == 2
     assert "valid scenarios" in result.output
+
+
+def test_a_binary_file_blames_the_file_and_a_static_refusal_needs_no_recording(tmp_path: Path) -> None:
+    binary = tmp_path / "reward.py"
+    binary.write_bytes(bytes(range(128, 256)))
+    result = runner.invoke(app, ["check", str(binary), *ARGS])
+    said = " ".join(result.output.replace("│", " ").split())
+    assert result.exit_code == 2 and "is not UTF-8 text" in said and "Invalid value for FILE" in said
+    assert "--scenario" not in said
+    broken = tmp_path / "broken.py"
+    broken.write_text("def reward(state):\n    return (\n")
+    result = runner.invoke(app, ["check", str(broken), *ARGS, "--json"])
+    report = json.loads(result.output.strip().splitlines()[-1])
+    assert result.exit_code == EXIT_REJECTED and report["n_states"] == 0  # refused before any state was recorded
+    assert "syntax error" in report["errors"][0] and report["seconds"] >= 0
+    moon = runner.invoke(app, ["check", str(broken), "--scenario", "moon"])
+    assert moon.exit_code == 2 and "valid scenarios: merging, overtaking" in " ".join(
+        moon.output.replace("│", " ").split()
+    )

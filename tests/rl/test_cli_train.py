@@ -48,6 +48,26 @@ def test_train_bad_options_are_clear(data_dir):
     assert bad_budget.exit_code == 2 and "needs at least 6 stages" in flat(bad_budget.output)
     bad_scenario = runner.invoke(app, ["train", "--scenario", "highway", "--episodes", "1"])
     assert bad_scenario.exit_code == 2 and "valid scenarios: merging, overtaking" in flat(bad_scenario.output)
+    too_long = runner.invoke(app, ["train", "--episodes", "5", "--stage-episodes", "10"])  # the API refuses it too
+    assert too_long.exit_code == 2 and "longer than the whole budget (--episodes 5)" in flat(too_long.output)
+    assert "--stage-episodes" in flat(too_long.output)
+
+
+def test_eval_names_the_option_to_fix(data_dir, tmp_path):
+    from learningflow import runs
+    from learningflow.schemas import RunCreate
+
+    from tests.support.dispatch import RecordingDispatcher
+
+    runner = CliRunner()
+    ultra = runner.invoke(app, ["eval", str(tmp_path / "none.zip"), "-d", "ultra"])
+    assert (
+        ultra.exit_code == 2 and "--density" in ultra.output and "valid: empty, low, medium, high" in flat(ultra.output)
+    )
+    assert "pydantic" not in ultra.output
+    run = runs.create_run(RunCreate(total_episodes=2, stage_episodes=1), RecordingDispatcher())
+    untrained = runner.invoke(app, ["eval", "--run-id", str(run.id)])
+    assert untrained.exit_code == 2 and f"run {run.id} has no checkpoint yet" in flat(untrained.output)
 
 
 def test_help_explains_every_option():

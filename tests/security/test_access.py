@@ -229,8 +229,18 @@ def test_size_limits_give_clear_errors(sqlite_stack):
         "/api/runs", content=b'{"name": "' + b"x" * 1_100_000 + b'"}', headers={"Content-Type": "application/json"}
     )
     assert huge.status_code == 413 and "larger than" in huge.json()["detail"]
+
+    def chunks():  # no Content-Length: the limit must hold on what arrives
+        for _ in range(60):
+            yield b"x" * 1_000_000
+
+    chunked = http.post("/api/runs", content=chunks(), headers={"Content-Type": "application/json"})
+    assert chunked.status_code == 413 and "larger than" in chunked.json()["detail"]
+    nul = http.post("/api/runs", json={"name": "a\u0000b"})
+    assert nul.status_code == 422 and nul.json()["detail"][0]["loc"][-1] == "name"
+    assert "NUL character" in nul.text and "out of range" not in nul.text
     code = http.post("/api/proposals/1/approve", json={"reward_code": "#" * 50_001})
     assert code.status_code == 422 and "reward_code" in code.text
     assert http.get("/api/runs").json() == before
     big_id = http.get("/api/runs/" + "9" * 30)
-    assert big_id.status_code == 422 and "out of range" in big_id.text
+    assert big_id.status_code == 422 and "out of range" in big_id.text and "at most 2147483647" in big_id.text

@@ -6,7 +6,7 @@ from __future__ import annotations
 import logging
 from urllib.parse import quote, urlsplit
 
-from fastapi import FastAPI, Request
+from fastapi import FastAPI, HTTPException, Request
 from fastapi.responses import JSONResponse, RedirectResponse, Response
 from sqlalchemy.exc import DataError, OperationalError
 from sqlmodel import Session
@@ -135,22 +135,24 @@ class BodyLimit:
             nonlocal seen
             message = await receive()
             seen += len(message.get("body", b""))
-            if seen > self.limit:
-                raise _TooLarge()
+            if seen > self.limit:  # a chunked body has no length to check up front
+                raise _TooLarge(self.limit)
             return message
 
         try:
             await self.app(scope, limited, send)
-        except _TooLarge:
+        except _TooLarge:  # raised outside a route (a route's body parsing answers it as an HTTPException)
             await self._too_large(scope, receive, send)
 
     async def _too_large(self, scope: Scope, receive: Receive, send: Send) -> None:
-        detail = f"request body is larger than {self.limit} bytes; send less"
-        await JSONResponse({"detail": detail}, status_code=413)(scope, receive, send)
+        await JSONResponse({"detail": _TooLarge(self.limit).detail}, status_code=413)(scope, receive, send)
 
 
-class _TooLarge(Exception):
-    pass
+class _TooLarge(HTTPException):
+    """An HTTPException, so FastAPI's body parsing passes it on as a 413 instead of 'error parsing the body'."""
+
+    def __init__(self, limit: int):
+        super().__init__(status_code=413, detail=f"request body is larger than {limit} bytes; send less")
 
 
 def _wants_html(request: Request) -> bool:
@@ -190,8 +192,11 @@ def install(app: FastAPI) -> None:
     @app.exception_handler(OverflowError)
     @app.exception_handler(DataError)
     async def _out_of_range(_request: Request, exc: Exception) -> Response:
-        # e.g. an id beyond 64 bits: the database cannot even look it up; shaped like FastAPI's own 422s
-        message = "a value in the request is out of range for the database (ids and counts are 64-bit integers)"
+        # e.g. an id in the path beyond the database's integers; shaped like FastAPI's own 422s
+        if "NUL" in str(getattr(exc, "orig", exc)):
+            message = "text in the request holds a NUL character (\\u0000), which the database cannot store"
+        else:
+            message = "a number in the request is out of range for the database (ids and counts: at most 2147483647)"
         return JSONResponse({"detail": [{"loc": ["request"], "msg": message, "type": "value_error"}]}, status_code=422)
 
     app.add_middleware(BodyLimit)

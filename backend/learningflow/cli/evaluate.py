@@ -4,17 +4,18 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.table import Table
 
 from learningflow.cli.consoles import console
-from learningflow.rl.checkpoint import CheckpointError
-from learningflow.rl.evaluation import EvalMatrix, evaluate_matrix
 from learningflow.sim.curriculum import DENSITIES
 from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS
+
+if TYPE_CHECKING:  # torch and SB3 load only when a matrix is run: every other command starts fast
+    from learningflow.rl.evaluation import EvalMatrix
 
 _SCENARIO_HELP = f"Scenario(s) to test; repeat the option. Default: all ({', '.join(SCENARIOS)})."
 _DENSITY_HELP = f"Densities to test; repeat the option. Default: all ({', '.join(DENSITIES)})."
@@ -98,11 +99,26 @@ def evaluate(
     """Run the S/C/TO matrix: each scenario x density, motion mode random, deterministic policy, fixed seeds."""
     if controller not in ("mpc", "highway"):
         raise typer.BadParameter("use mpc or highway", param_hint="--controller")
+    for given, valid, flag in ((scenario, SCENARIOS, "--scenario"), (density, DENSITIES, "--density")):
+        unknown = [v for v in given or [] if v not in valid]
+        if unknown:
+            raise typer.BadParameter(
+                f"unknown {', '.join(map(repr, unknown))}; valid: {', '.join(valid)}", param_hint=flag
+            )
     if run_id is not None:
         latest = _check_run(run_id)  # before the work, not after
         checkpoint = checkpoint or latest
+    if checkpoint is None and run_id is not None:
+        raise typer.BadParameter(
+            f"run {run_id} has no checkpoint yet (no stage has finished training); wait for its first stage, "
+            "or give a CHECKPOINT file",
+            param_hint="--run-id",
+        )
     if checkpoint is None:
         raise typer.BadParameter("give a CHECKPOINT file, or --run-id to use the run's latest one")
+    from learningflow.rl.checkpoint import CheckpointError
+    from learningflow.rl.evaluation import evaluate_matrix
+
     try:
         matrix = evaluate_matrix(
             checkpoint,

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+import time
 from pathlib import Path
 from typing import Annotated
 
@@ -10,8 +12,15 @@ from rich.console import Console
 from rich.table import Table
 
 from learningflow.cli import consoles
-from learningflow.reward import RewardCheckReport, SandboxEnvironmentError, check_reward
+from learningflow.reward import (
+    RewardCheckReport,
+    RewardCodeError,
+    SandboxEnvironmentError,
+    check_reward,
+    compile_reward,
+)
 from learningflow.reward.states import DEFAULT_N_STATES, DEFAULT_SEED, recorded_states
+from learningflow.sim.scenarios import SCENARIOS
 
 app = typer.Typer(help="Reward programs: check a hand-written or generated reward before training.")
 
@@ -38,17 +47,32 @@ def check(
     """Validate, dry-run and size up FILE exactly as the pipeline does; exit 1 if rejected."""
     console = consoles.console(highlight=False)
     try:
+        code = file.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise typer.BadParameter(
+            f"{file} is not UTF-8 text (a binary file?); give a Python source file", param_hint="FILE"
+        ) from None
+    if scenario not in SCENARIOS:
+        raise typer.BadParameter(
+            f"unknown scenario {scenario!r}; valid scenarios: {', '.join(SCENARIOS)}", param_hint="--scenario"
+        )
+    start = time.perf_counter()
+    try:
+        compile_reward(code)  # the static checks first: code they refuse needs no recorded states
         states = recorded_states(scenario, n_states, seed)
-        report = check_reward(file.read_text(), scenario, states)
-    except ValueError as exc:  # unknown scenario
-        raise typer.BadParameter(str(exc), param_hint="--scenario") from None
+    except RewardCodeError:
+        states = None  # check_reward rejects it the same way, before it needs any state
+    try:
+        report = check_reward(code, scenario, states)
     except SandboxEnvironmentError as exc:
         console.print(f"[bold yellow]sandbox error[/] (not a verdict on the reward code): {exc}")
         raise typer.Exit(EXIT_ENVIRONMENT) from None
+    seconds = time.perf_counter() - start
     if json_output:
-        typer.echo(report.to_json())
+        typer.echo(json.dumps({**report.to_dict(), "seconds": round(seconds, 3)}))
     else:
         _print_report(console, file, report)
+        console.print(f"checked in {seconds:.2f} s")
     if not report.ok:
         raise typer.Exit(EXIT_REJECTED)
 

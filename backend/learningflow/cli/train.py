@@ -77,8 +77,12 @@ def train(
     ),
     algorithm: str = typer.Option("ppo", help=f"Learner: {', '.join(ALGORITHMS)} (DQN on Discrete(75), SAC relaxed)."),
     episodes: int = typer.Option(TOTAL_EPISODES, "--episodes", "-n", min=1, help="Total training episodes of the run."),
-    stage_episodes: int = typer.Option(
-        STAGE_EPISODES, min=1, help="Episodes per stage (the paper re-plans the curriculum every N_C=100 episodes)."
+    stage_episodes: int | None = typer.Option(
+        None,
+        min=1,
+        show_default=False,
+        help=f"Episodes per stage (the paper re-plans the curriculum every N_C={STAGE_EPISODES} episodes); "
+        f"default {STAGE_EPISODES}, or the whole budget when it is smaller.",
     ),
     reward_interval: int = typer.Option(
         REWARD_INTERVAL, min=1, help="Episodes between reward revisions (the paper's N_R=1000)."
@@ -100,6 +104,11 @@ def train(
     from learningflow.store.db import session_scope
     from learningflow.store.models import Checkpoint, Run
 
+    if stage_episodes is not None and stage_episodes > episodes:  # the API refuses it too
+        raise typer.BadParameter(
+            f"{stage_episodes} is longer than the whole budget (--episodes {episodes}); give at most {episodes}",
+            param_hint="--stage-episodes",
+        )
     if method not in METHODS:
         raise typer.BadParameter(f"unknown method {method!r}; valid: {', '.join(METHODS)}", param_hint="--method")
     try:
@@ -109,7 +118,7 @@ def train(
             method=method,
             algorithm=algorithm,
             total_episodes=episodes,
-            stage_episodes=min(stage_episodes, episodes),
+            stage_episodes=stage_episodes or min(STAGE_EPISODES, episodes),
             reward_interval=reward_interval,
             eps_schedule={"start": eps_start, "decay": eps_decay, "floor": eps_floor},
             approval_mode="auto",

@@ -31,6 +31,8 @@ def _valid_text(value: object) -> object:
         except UnicodeEncodeError:
             message = "text holds an unpaired surrogate (a lone \\ud800-\\udfff escape); send valid UTF-8"
             raise ValueError(message) from None
+        if "\x00" in value:  # PostgreSQL text cannot hold it
+            raise ValueError("text holds a NUL character (\\u0000), which the database cannot store; remove it")
     elif isinstance(value, dict):
         for key, item in value.items():
             _valid_text(key)
