@@ -88,7 +88,7 @@ def test_a_viewer_reads_a_proposal_but_cannot_decide(browser, sqlite_stack):
     assert stack.run(run["id"])["decisions"] == []
 
     page.goto(f"{stack.base_url}/admin")
-    expect(page.locator("#forbidden")).to_contain_text("this needs the admin role")
+    expect(page.locator("#error-page")).to_contain_text("this needs the admin role")
     assert errors == []
     page.close()
 

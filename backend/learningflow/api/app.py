@@ -6,12 +6,15 @@ from pathlib import Path
 
 import plotly
 from fastapi import Depends, FastAPI, Request
+from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse
+from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
+from starlette.exceptions import HTTPException as StarletteHTTPException
 
 from learningflow import __version__
 from learningflow.api import auth
+from learningflow.api.error_pages import error_page, wants_page
 from learningflow.api.headers import SecurityHeaders
 from learningflow.api.invalid import invalid_request
 from learningflow.api.routes import (
@@ -55,8 +58,16 @@ def create_app() -> FastAPI:
     app.add_exception_handler(RequestValidationError, invalid_request)
 
     @app.exception_handler(WorkflowError)
-    async def _workflow_error(_request: Request, exc: WorkflowError) -> JSONResponse:
+    async def _workflow_error(request: Request, exc: WorkflowError) -> Response:
+        if wants_page(request):  # /runs/999 in the address bar: a page saying so
+            return error_page(request, exc.status_code, [str(exc)])
         return JSONResponse(status_code=exc.status_code, content=exc.payload())
+
+    @app.exception_handler(StarletteHTTPException)
+    async def _http_error(request: Request, exc: StarletteHTTPException) -> Response:
+        if wants_page(request):  # an unknown address, a method a page does not take
+            return error_page(request, exc.status_code, [f"{request.url.path}: {exc.detail}"])
+        return await http_exception_handler(request, exc)
 
     @app.get("/health", tags=["meta"], response_model=Health)
     def health() -> dict:

@@ -13,7 +13,7 @@ from sqlmodel import Session
 from starlette.concurrency import run_in_threadpool
 from starlette.types import ASGIApp, Message, Receive, Scope, Send
 
-from learningflow.api.templating import templates
+from learningflow.api.error_pages import error_page, wants_page
 from learningflow.auth import policy, service
 from learningflow.auth.settings import get_auth_settings
 from learningflow.store.db import get_engine
@@ -155,11 +155,6 @@ class _TooLarge(HTTPException):
         super().__init__(status_code=413, detail=f"request body is larger than {limit} bytes; send less")
 
 
-def _wants_html(request: Request) -> bool:
-    """A browser navigating to a page (not a script asking for JSON) gets an HTML error page."""
-    return "text/html" in request.headers.get("accept", "")
-
-
 def install(app: FastAPI) -> None:
     """Register the error handlers and the body limit (the `authorize` dependency is set in create_app)."""
 
@@ -176,13 +171,15 @@ def install(app: FastAPI) -> None:
 
     @app.exception_handler(Forbidden)
     async def _forbidden(request: Request, exc: Forbidden) -> Response:
-        if request.method == "GET" and not request.url.path.startswith("/api/") and _wants_html(request):
-            return templates.TemplateResponse(request, "forbidden.html", {"detail": str(exc)}, status_code=403)
+        if wants_page(request):
+            return error_page(request, 403, [f"{exc}."])
         return JSONResponse({"detail": str(exc)}, status_code=403)
 
     @app.exception_handler(OperationalError)
-    async def _db_down(_request: Request, exc: OperationalError) -> Response:
+    async def _db_down(request: Request, exc: OperationalError) -> Response:
         log.warning("database unavailable: %s", exc.orig)
+        if wants_page(request):
+            return error_page(request, 503, ["The database is unavailable right now."])
         return JSONResponse(
             {"detail": "the database is unavailable right now; nothing was changed, try again shortly"},
             status_code=503,

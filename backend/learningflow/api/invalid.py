@@ -10,7 +10,9 @@ import math
 from fastapi import Request
 from fastapi.encoders import jsonable_encoder
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import JSONResponse
+from fastapi.responses import JSONResponse, Response
+
+from learningflow.api.error_pages import error_page, validation_lines, wants_page
 
 
 def json_safe(value: object) -> object:
@@ -26,5 +28,8 @@ def json_safe(value: object) -> object:
     return value
 
 
-async def invalid_request(_request: Request, exc: RequestValidationError) -> JSONResponse:
-    return JSONResponse(status_code=422, content={"detail": json_safe(jsonable_encoder(exc.errors()))})
+async def invalid_request(request: Request, exc: RequestValidationError) -> Response:
+    detail = json_safe(jsonable_encoder(exc.errors()))
+    if wants_page(request):  # e.g. /compare?runs=x typed in the address bar
+        return error_page(request, 422, validation_lines(detail))
+    return JSONResponse(status_code=422, content={"detail": detail})
