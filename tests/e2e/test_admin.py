@@ -121,3 +121,42 @@ def test_tokens_are_created_once_and_revoked(browser, sqlite_stack):
     assert stack.anonymous.get("/api/auth/me", headers=bearer).status_code == 401
     assert errors == []
     page.close()
+
+
+def test_a_reset_password_must_be_changed_at_the_next_login(browser, sqlite_stack):
+    stack = sqlite_stack
+    username, _ = stack.add_user("pw-user", "reviewer")
+    admin, errors = signed_in(browser, stack)
+    admin.goto(f"{stack.base_url}/admin")
+    reset = admin.locator("#reset-password")
+    reset.locator("select[name=user]").select_option(label=username)
+    reset.locator("input[name=password]").fill("temporary-pass-1")
+    reset.locator("button[type=submit]").click()
+    expect(admin.locator("#users-status")).to_contain_text("must be chosen at the next login")
+    user = next(u for u in stack.http.get("/api/users").json() if u["username"] == username)
+    assert user["must_change_password"] is True
+
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    stack.login(page, username, "temporary-pass-1")
+    expect(page.locator("#must-change")).to_be_visible()  # sent to /account first
+    page.goto(f"{stack.base_url}/experiments")
+    page.wait_for_url("**/account?must_change=1#password")
+    blocked = page.request.get(f"{stack.base_url}/api/runs")
+    assert blocked.status == 403 and "choose a new one first" in blocked.json()["detail"]
+    form = page.locator("#change-password")
+    form.locator("input[name=current_password]").fill("not-my-password")
+    form.locator("input[name=new_password]").fill("brand-new-pass-2")
+    form.locator("input[name=repeat]").fill("brand-new-pass-2")
+    form.locator("button[type=submit]").click()
+    expect(page.locator("#password-error")).to_contain_text("current_password: that is not your current password")
+    form.locator("input[name=current_password]").fill("temporary-pass-1")
+    form.locator("button[type=submit]").click()
+    expect(page.locator("#password-status")).to_contain_text("Password changed")
+    page.goto(f"{stack.base_url}/")  # this browser stays signed in and may go anywhere again
+    expect(page.locator("#nav-runs")).to_be_visible()
+    assert page.request.get(f"{stack.base_url}/api/runs").status == 200
+    with pytest.raises(AssertionError):
+        stack.client(username, "temporary-pass-1")  # the old password no longer signs in
+    stack.client(username, "brand-new-pass-2").close()
+    assert errors == []

@@ -66,7 +66,8 @@ class Stack:
         response = self.http.post("/api/users", json={"username": username, "password": password, "role": role})
         if response.status_code == 409:  # exists: reset its password and role
             user = next(u for u in self.http.get("/api/users").json() if u["username"] == username)
-            self.http.patch(f"/api/users/{user['id']}", json={"password": password, "role": role}).raise_for_status()
+            body = {"password": password, "role": role, "must_change_password": False}
+            self.http.patch(f"/api/users/{user['id']}", json=body).raise_for_status()
         else:
             response.raise_for_status()
         return username, password

@@ -35,6 +35,10 @@ class Forbidden(Exception):
     """Signed in, but not allowed (role too low, or CSRF / origin check failed)."""
 
 
+class MustChangePassword(Exception):
+    """An admin reset the password: the account must choose a new one before anything else."""
+
+
 def _bearer(request: Request) -> str:
     scheme, _, value = request.headers.get("authorization", "").partition(" ")
     return value.strip() if scheme.lower() == "bearer" else ""
@@ -86,6 +90,8 @@ async def authorize(request: Request) -> None:
         raise NotAuthenticated()
     if request.method not in policy.SAFE_METHODS and principal.via == "session":
         await _check_csrf(request, principal)
+    if principal.must_change_password and request.scope["path"] not in policy.CHANGE_PASSWORD_PATHS:
+        raise MustChangePassword()
     if not policy.allows(principal.role, needed):
         raise Forbidden(f"this needs the {needed} role; {principal.username} is {principal.role}")
 
@@ -174,6 +180,13 @@ def install(app: FastAPI) -> None:
         if wants_page(request):
             return error_page(request, 403, [f"{exc}."])
         return JSONResponse({"detail": str(exc)}, status_code=403)
+
+    @app.exception_handler(MustChangePassword)
+    async def _must_change(request: Request, _exc: MustChangePassword) -> Response:
+        if request.method == "GET" and not request.url.path.startswith("/api/"):
+            return RedirectResponse("/account?must_change=1#password", status_code=303)
+        detail = "an admin reset your password: choose a new one first (/account, or POST /api/auth/password)"
+        return JSONResponse({"detail": detail}, status_code=403)
 
     @app.exception_handler(OperationalError)
     async def _db_down(request: Request, exc: OperationalError) -> Response:

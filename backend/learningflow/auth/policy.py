@@ -14,8 +14,10 @@ SAFE_METHODS = frozenset({"GET", "HEAD", "OPTIONS"})
 PUBLIC_PATHS = frozenset({"/health", "/login"})
 PUBLIC_PREFIXES = ("/static/",)
 ADMIN_PATHS = ("/api/users", "/admin")  # the path itself and everything below it
-# Writes any signed-in account may do to itself: sign out, create and revoke its own API tokens.
-SELF_SERVICE = {"POST": ("/logout", "/api/auth/tokens"), "DELETE": ("/api/auth/tokens/",)}
+# Writes any signed-in account may do to itself: sign out, create and revoke its own API tokens, change its password.
+SELF_SERVICE = {"POST": ("/logout", "/api/auth/tokens", "/api/auth/password"), "DELETE": ("/api/auth/tokens/",)}
+# What an account whose password an admin reset may still do: choose a new one (and read the page for it).
+CHANGE_PASSWORD_PATHS = frozenset({"/account", "/api/auth/password", "/api/auth/me", "/logout"})
 
 
 def _under(path: str, roots: tuple[str, ...]) -> bool:

@@ -34,6 +34,7 @@ class Principal:
     role: str
     via: str  # "session" or "token"
     session_token: str = ""
+    must_change_password: bool = False  # an admin reset it: everything but choosing a new one waits
 
 
 def digest(secret: str) -> str:
@@ -64,6 +65,17 @@ def set_password(session: Session, user: User, password: str) -> None:
     session.add(user)
     for row in session.exec(select(WebSession).where(WebSession.user_id == user.id)).all():
         session.delete(row)  # a new password logs every browser out
+
+
+def change_own_password(session: Session, user: User, current: str, new: str) -> None:
+    """A user's own change: the current password must match, the new one must follow the rules and differ."""
+    if not _verify(user.password_hash, current):
+        raise AccountError("current_password: that is not your current password")
+    if new == current:
+        raise AccountError("new_password: choose a password different from the current one")
+    set_password(session, user, new)
+    user.must_change_password = False
+    session.add(user)
 
 
 def authenticate(session: Session, username: str, password: str) -> User | None:
@@ -105,7 +117,7 @@ def resolve_session(session: Session, token: str) -> Principal | None:
     user = session.get(User, row.user_id)
     if user is None or user.disabled:
         return None
-    return Principal(user.id, user.username, user.role, "session", token)
+    return Principal(user.id, user.username, user.role, "session", token, user.must_change_password)
 
 
 def create_token(session: Session, user: User, name: str) -> tuple[ApiToken, str]:
@@ -124,7 +136,7 @@ def resolve_token(session: Session, plain: str) -> Principal | None:
     user = session.get(User, row.user_id)
     if user is None or user.disabled:
         return None
-    return Principal(user.id, user.username, user.role, "token")
+    return Principal(user.id, user.username, user.role, "token", must_change_password=user.must_change_password)
 
 
 def csrf_token(session_token: str) -> str:

@@ -250,11 +250,20 @@ class UserCreate(RequestBody):
 
 
 class UserUpdate(RequestBody):
-    """Change an account (admin only): role, disabled, password; what is left out stays."""
+    """Change an account (admin only): role, disabled, password (a reset of another account's password forces a
+    change at its next login unless must_change_password is false); what is left out stays."""
 
     role: Role | None = None
     disabled: bool | None = None
     password: str | None = Field(default=None, min_length=PASSWORD_MIN_LENGTH, max_length=PASSWORD_MAX_LENGTH)
+    must_change_password: bool | None = None
+
+
+class PasswordChange(RequestBody):
+    """Change your own password: the current one proves it is you."""
+
+    current_password: str = Field(min_length=1, max_length=PASSWORD_MAX_LENGTH)
+    new_password: str = Field(min_length=PASSWORD_MIN_LENGTH, max_length=PASSWORD_MAX_LENGTH)
 
 
 EXPERIMENT_DEFAULT_GRID = {"scenarios": list(SCENARIOS), "methods": ["vanilla", "learningflow"], "algorithms": ["ppo"]}

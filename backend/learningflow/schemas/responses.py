@@ -343,6 +343,7 @@ class UserView(BaseModel):
     username: str
     role: Role
     disabled: bool
+    must_change_password: bool = Field(description="an admin reset it: the next login must choose a new one")
 
 
 # --- experiments ------------------------------------------------------------------------------------------------

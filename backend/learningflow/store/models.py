@@ -278,6 +278,7 @@ class User(SQLModel, table=True):
     password_hash: str = Field(max_length=200)  # argon2id; the password itself is never stored
     role: str = Field(default=Role.viewer, max_length=20)
     disabled: bool = False
+    must_change_password: bool = False  # set by an admin's reset: the next login must choose a new password
     created_at: datetime = Field(default_factory=utcnow)
 
 

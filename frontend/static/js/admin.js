@@ -97,6 +97,34 @@
       status(`created ${res.data.username} (${res.data.role})`);
       await reload();
     });
+    $("reset-password").addEventListener("submit", async (ev) => {
+      ev.preventDefault();
+      const f = ev.target.elements;
+      $("reset-password-error").textContent = "";
+      const res = await call("PATCH", `/api/users/${f.user.value}`, { password: f.password.value });
+      if (!res.ok) { $("reset-password-error").textContent = describe(res); return; }
+      ev.target.reset();
+      status(`${res.data.username}: password reset; a new one must be chosen at the next login`);
+    });
+  }
+
+  // ---- /account: own password ----
+  function initPassword() {
+    const form = $("change-password");
+    if (!form) return;
+    form.addEventListener("submit", async (ev) => {
+      ev.preventDefault();
+      const f = form.elements;
+      $("password-error").textContent = ""; $("password-status").textContent = "";
+      if (f.new_password.value !== f.repeat.value) { $("password-error").textContent = "the two new passwords differ"; return; }
+      const res = await call("POST", "/api/auth/password", {
+        current_password: f.current_password.value, new_password: f.new_password.value,
+      });
+      if (!res.ok) { $("password-error").textContent = describe(res); return; }
+      form.reset();
+      $("password-status").textContent = "Password changed; your other browsers are signed out.";
+      if ($("must-change")) $("must-change").hidden = true;
+    });
   }
 
   // ---- /account: own API tokens ----
@@ -156,5 +184,5 @@
     });
   }
 
-  document.addEventListener("DOMContentLoaded", () => { initUsers(); initTokens(); });
+  document.addEventListener("DOMContentLoaded", () => { initUsers(); initTokens(); initPassword(); });
 })();

@@ -85,5 +85,6 @@ def admin_page(request: Request, session: SessionDep, principal: PrincipalDep):
 
 @router.get("/account", response_class=HTMLResponse)
 def account_page(request: Request, session: SessionDep, principal: PrincipalDep):
-    """The caller's own API tokens (create, revoke)."""
-    return templates.TemplateResponse(request, "account.html", {"tokens": list_tokens(principal, session)})
+    """The caller's own password (change it) and API tokens (create, revoke)."""
+    context = {"tokens": list_tokens(principal, session), "must_change": principal.must_change_password}
+    return templates.TemplateResponse(request, "account.html", context)

@@ -1,9 +1,9 @@
-"""Sign in and out (login page, session cookies), the current user, and one's own API tokens."""
+"""Sign in and out (login page, session cookies), the current user, one's own password and API tokens."""
 
 from __future__ import annotations
 
 from fastapi import APIRouter, Form, Request
-from fastapi.responses import HTMLResponse, RedirectResponse, Response
+from fastapi.responses import HTMLResponse, JSONResponse, RedirectResponse, Response
 from sqlmodel import select
 
 from learningflow.api.auth import SESSION_COOKIE, clear_login_cookies, set_login_cookies
@@ -14,7 +14,7 @@ from learningflow.auth.passwords import MAX_LENGTH
 from learningflow.auth.ratelimit import LoginLimiter
 from learningflow.auth.settings import get_auth_settings
 from learningflow.runs import NotFound
-from learningflow.schemas import Me, TokenCreate, TokenCreated, TokenRevoked, TokenView
+from learningflow.schemas import Me, PasswordChange, TokenCreate, TokenCreated, TokenRevoked, TokenView
 from learningflow.store.models import ApiToken, User
 
 router = APIRouter(tags=["auth"])
@@ -84,6 +84,24 @@ def me(principal: PrincipalDep) -> dict:
 
 def _token_view(row: ApiToken) -> dict:
     return {"id": row.id, "name": row.name, "created_at": row.created_at, "last_used_at": row.last_used_at}
+
+
+@router.post("/api/auth/password", response_model=Me)
+def change_password(body: PasswordChange, request: Request, principal: PrincipalDep, session: SessionDep) -> Response:
+    """Change your own password (the current one required); every other browser is signed out, this one stays."""
+    user = session.get(User, principal.user_id)
+    try:
+        service.change_own_password(session, user, body.current_password, body.new_password)
+    except service.AccountError as exc:
+        field, _, message = str(exc).partition(": ")
+        error = {"loc": ["body", field], "msg": message or str(exc), "type": "value_error"}
+        return JSONResponse({"detail": [error]}, status_code=422)
+    token = service.open_session(session, user) if principal.via == "session" else ""
+    session.commit()
+    response = JSONResponse({"username": user.username, "role": user.role, "via": principal.via})
+    if token:
+        set_login_cookies(response, request, token)
+    return response
 
 
 @router.get("/api/auth/tokens", response_model=list[TokenView])

@@ -16,7 +16,13 @@ router = APIRouter(prefix="/api/users", tags=["users"])
 
 
 def user_view(user: User) -> dict:
-    return {"id": user.id, "username": user.username, "role": user.role, "disabled": user.disabled}
+    return {
+        "id": user.id,
+        "username": user.username,
+        "role": user.role,
+        "disabled": user.disabled,
+        "must_change_password": user.must_change_password,
+    }
 
 
 @router.get("", response_model=list[UserView])
@@ -45,6 +51,9 @@ def update_user(user_id: int, body: UserUpdate, principal: PrincipalDep, session
         user.disabled = body.disabled
     if body.password is not None:
         service.set_password(session, user, body.password)
+        user.must_change_password = user.id != principal.user_id  # a reset: the owner chooses the next one
+    if body.must_change_password is not None:
+        user.must_change_password = body.must_change_password
     session.add(user)
     session.commit()
     return user_view(user)
