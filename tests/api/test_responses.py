@@ -230,9 +230,18 @@ def test_every_json_route_returns_what_its_endpoint_built(api, monkeypatch):
     with Session(get_engine()) as session:
         stored_user = session.get(User, user["id"])
         problems += _same(
-            {"id": stored_user.id, "username": "vera", "role": "reviewer", "disabled": True}, changed, "PATCH user"
+            {
+                "id": stored_user.id,
+                "username": "vera",
+                "role": "reviewer",
+                "disabled": True,
+                "must_change_password": False,
+            },
+            changed,
+            "PATCH user",
         )
-    problems += _same({"id": user["id"], "username": "vera", "role": "viewer", "disabled": False}, user, "POST user")
+    created = {"id": user["id"], "username": "vera", "role": "viewer", "disabled": False, "must_change_password": False}
+    problems += _same(created, user, "POST user")
 
     # meta
     from learningflow import __version__

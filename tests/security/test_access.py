@@ -14,7 +14,12 @@ ROLES = ("anonymous", "viewer", "reviewer", "admin")
 RANK = {"anonymous": 0, "viewer": 1, "reviewer": 2, "admin": 3}
 # The intended access rules, written down independently of learningflow.auth.policy.
 PUBLIC = {("GET", "/health"), ("GET", "/login"), ("POST", "/login"), ("GET", "/static/vendor/plotly.min.js")}
-OWN_ACCOUNT_WRITES = {("POST", "/logout"), ("POST", "/api/auth/tokens"), ("DELETE", "/api/auth/tokens/{token_id}")}
+OWN_ACCOUNT_WRITES = {
+    ("POST", "/logout"),
+    ("POST", "/api/auth/tokens"),
+    ("DELETE", "/api/auth/tokens/{token_id}"),
+    ("POST", "/api/auth/password"),
+}
 
 
 def app_routes() -> list[tuple[str, str]]:
@@ -215,7 +220,7 @@ def test_api_tokens_and_logout_and_disabling(sqlite_stack):
 
 def test_no_password_hash_or_token_reaches_a_response(sqlite_stack):
     listing = sqlite_stack.http.get("/api/users")
-    assert "argon2" not in listing.text and "password" not in listing.text and "token_hash" not in listing.text
+    assert "argon2" not in listing.text and "password_hash" not in listing.text and "token_hash" not in listing.text
     assert sqlite_stack.token not in sqlite_stack.http.get("/api/auth/tokens").text
     assert sqlite_stack.admin[1] not in (sqlite_stack.logs / "server.log").read_text()
 
