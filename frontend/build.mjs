@@ -1,7 +1,8 @@
-// Bundles js/review.js into static/build/review.js (one minified IIFE, window.LFReview).
+// Bundles js/review.js into static/build/review.js (one minified IIFE, window.LFReview) and copies plotly's
+// basic bundle next to it.
 // Run with `npm run build` after `npm ci` (see package.json). No network access needed.
 import { build } from "esbuild";
-import { mkdirSync, statSync } from "node:fs";
+import { copyFileSync, mkdirSync, statSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
@@ -28,3 +29,8 @@ await build({
 
 const bytes = statSync(outfile).size;
 console.log(`built ${outfile} (${(bytes / 1024).toFixed(1)} KiB)`);
+
+// plotly's basic bundle (scatter, bar, pie: all the pages draw), 1.2 MB instead of the full 4.8 MB
+const plotly = join(outdir, "plotly-basic.min.js");
+copyFileSync(join(here, "node_modules", "plotly.js-basic-dist-min", "plotly-basic.min.js"), plotly);
+console.log(`copied ${plotly} (${(statSync(plotly).size / 1024).toFixed(1)} KiB)`);

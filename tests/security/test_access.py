@@ -13,7 +13,7 @@ from learningflow.api.app import create_app
 ROLES = ("anonymous", "viewer", "reviewer", "admin")
 RANK = {"anonymous": 0, "viewer": 1, "reviewer": 2, "admin": 3}
 # The intended access rules, written down independently of learningflow.auth.policy.
-PUBLIC = {("GET", "/health"), ("GET", "/login"), ("POST", "/login"), ("GET", "/static/vendor/plotly.min.js")}
+PUBLIC = {("GET", "/health"), ("GET", "/login"), ("POST", "/login")}
 OWN_ACCOUNT_WRITES = {
     ("POST", "/logout"),
     ("POST", "/api/auth/tokens"),

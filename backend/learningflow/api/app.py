@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-from pathlib import Path
-
-import plotly
 from fastapi import Depends, FastAPI, Request
 from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
-from fastapi.responses import FileResponse, JSONResponse, Response
-from fastapi.staticfiles import StaticFiles
+from fastapi.responses import JSONResponse, Response
 from starlette.exceptions import HTTPException as StarletteHTTPException
+from starlette.middleware.gzip import GZipMiddleware
 
 from learningflow import __version__
 from learningflow.api import auth
@@ -33,13 +30,12 @@ from learningflow.api.routes import (
     users,
 )
 from learningflow.api.routes import auth as auth_routes
+from learningflow.api.static_files import HashedStatic
 from learningflow.runs import WorkflowError
 from learningflow.schemas import Health, Scenarios
 from learningflow.settings import get_settings
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
-
-PLOTLY_JS = Path(plotly.__file__).parent / "package_data" / "plotly.min.js"
 
 
 def create_app() -> FastAPI:
@@ -77,10 +73,6 @@ def create_app() -> FastAPI:
     def scenarios() -> dict:
         return {"scenarios": list(SCENARIOS), "cells": all_cell_keys()}
 
-    @app.get("/static/vendor/plotly.min.js", include_in_schema=False)
-    def plotly_js() -> FileResponse:  # plotly's own bundle from the Python package: no CDN
-        return FileResponse(PLOTLY_JS, media_type="text/javascript")
-
     for router in (
         runs.router,
         evaluations.router,
@@ -96,5 +88,7 @@ def create_app() -> FastAPI:
         app.include_router(router)
     for router in (auth_routes.router, users.router, admin_pages.router, docs.router):
         app.include_router(router)
-    app.mount("/static", StaticFiles(directory=get_settings().frontend_dir / "static"), name="static")
+    app.mount("/static", HashedStatic(directory=get_settings().frontend_dir / "static"), name="static")
+    # pages, JSON and scripts compressed (level 6: most of 9's gain for far less CPU); SSE streams are left alone
+    app.add_middleware(GZipMiddleware, minimum_size=1000, compresslevel=6)
     return app

@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import hashlib
+from functools import lru_cache
+from pathlib import Path
+
 from fastapi import Request
 from fastapi.templating import Jinja2Templates
 from markdown_it import MarkdownIt
@@ -34,3 +38,18 @@ def has_role(user: Principal | None, role: str) -> bool:
 
 
 templates.env.globals["has_role"] = has_role
+
+
+@lru_cache(maxsize=256)
+def _content_hash(path: Path, mtime_ns: int) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()[:12]
+
+
+def asset(name: str) -> str:
+    """The URL of a static file with its content hash (`/static/js/run.js?v=1a2b3c4d5e6f`): cached for a year
+    by browsers (`static_files.HashedStatic`), and a changed file gets a new URL."""
+    path = get_settings().frontend_dir / "static" / name
+    return f"/static/{name}?v={_content_hash(path, path.stat().st_mtime_ns)}"
+
+
+templates.env.globals["asset"] = asset

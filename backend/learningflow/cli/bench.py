@@ -10,7 +10,10 @@ app = typer.Typer(help="Benchmarks: print a table; with --json the last line is 
 
 # name -> (module with `run(json_output: bool) -> dict`, what it measures)
 BENCHMARKS = {
-    "page": ("learningflow.cli.bench_page", "Run page render time of a 200,000-episode run (run_page_ms_200k)."),
+    "page": (
+        "learningflow.cli.bench_page",
+        "Run page of a 200,000-episode run: render time, cold loads in Chromium, bytes (run_page_ms_200k, ...).",
+    ),
     "sim": (
         "learningflow.cli.bench_sim",
         "Scenario steps/s with and without the MPC, vs stock highway-env, MPC solves.",

@@ -1,7 +1,10 @@
-"""`run_page_ms_200k`: how long the run page of a 200,000-episode run takes to render (binned charts inline).
+"""`run_page_ms_200k`: how long the run page of a 200,000-episode run takes to render (binned charts inline);
+`cold_run_page_ms`, `cold_compare_page_ms`, `run_page_bytes`: a first load in headless Chromium with an empty
+cache, until the charts have drawn, and the bytes that came over the wire for it.
 
-Builds a throw-away SQLite database with one finished run of `n_episodes` synthetic episodes, then
-times GET /runs/{id} in-process (the whole FastAPI stack: auth, queries, aggregation, template).
+Builds a throw-away SQLite database with one finished run of `n_episodes` synthetic episodes, times
+GET /runs/{id} in-process (the whole FastAPI stack: auth, queries, aggregation, template), then serves the same
+app with uvicorn on a free port for the browser.
 """
 
 from __future__ import annotations
@@ -94,7 +97,64 @@ def _seed(n_episodes: int, stage_episodes: int) -> tuple[int, str]:
     return run_id, token
 
 
-def measure_run_page(n_episodes: int = 200_000, repeats: int = 5) -> dict:
+CHROMIUM = "/usr/bin/chromium"
+CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking"]
+CHARTS_DRAWN = "(sel) => !!document.querySelector(sel + ' .main-svg')"  # plotly has drawn the first chart
+
+
+@contextmanager
+def _served(app):
+    """The app on uvicorn in a background thread, on a free loopback port; yields its base URL."""
+    import threading
+
+    import uvicorn
+
+    from learningflow.cli.local_processes import free_port
+
+    port = free_port()
+    server = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    thread = threading.Thread(target=server.run, daemon=True)
+    thread.start()
+    while not server.started:
+        time.sleep(0.05)
+    try:
+        yield f"http://127.0.0.1:{port}"
+    finally:
+        server.should_exit = True
+        thread.join(timeout=10)
+
+
+def cold_loads(base: str, token: str, pages: dict[str, tuple[str, str]], repeats: int = 3) -> dict:
+    """Median ms of each page's first load (a fresh browser context: empty cache) until `selector`'s chart
+    is drawn, and the encoded bytes of the run page's load (CDP Network.loadingFinished)."""
+    from playwright.sync_api import sync_playwright
+
+    figures: dict[str, float] = {}
+    with sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=CHROMIUM, args=CHROMIUM_ARGS)
+        for key, (path, selector) in pages.items():
+            times, wire = [], []
+            for _ in range(repeats):
+                context = browser.new_context(extra_http_headers={"Authorization": f"Bearer {token}"})
+                page = context.new_page()
+                cdp = context.new_cdp_session(page)
+                cdp.send("Network.enable")
+                received: list[float] = []
+                cdp.on("Network.loadingFinished", lambda e, r=received: r.append(e["encodedDataLength"]))
+                t0 = time.perf_counter()
+                page.goto(base + path, wait_until="commit")
+                page.wait_for_function(CHARTS_DRAWN, arg=selector, timeout=60_000)
+                times.append(1000 * (time.perf_counter() - t0))
+                page.wait_for_load_state("networkidle")
+                wire.append(sum(received))
+                context.close()
+            figures[key] = round(statistics.median(times), 1)
+            figures[key.replace("_ms", "_bytes").replace("cold_", "")] = int(statistics.median(wire))
+        browser.close()
+    return figures
+
+
+def measure_run_page(n_episodes: int = 200_000, repeats: int = 5, browser: bool = True) -> dict:
     """Cold and warm render times (ms) of the run page, its size, and the points per curve."""
     from fastapi.testclient import TestClient
 
@@ -114,7 +174,17 @@ def measure_run_page(n_episodes: int = 200_000, repeats: int = 5) -> dict:
                 times.append(1000 * (time.perf_counter() - t0))
                 response.raise_for_status()
             series = client.get(f"/api/runs/{run_id}/series").json()
+        loads = {}
+        if browser:
+            with _served(create_app()) as base:
+                pages = {
+                    "cold_run_page_ms": (f"/runs/{run_id}", "#chart-outcomes"),
+                    "cold_compare_page_ms": (f"/compare?runs={run_id}", "#compare-success"),
+                }
+                loads = cold_loads(base, token, pages)
+                loads.pop("compare_page_bytes")
     return {
+        **loads,
         "run_page_ms_200k": round(times[0], 1),
         "run_page_ms_200k_warm_median": round(statistics.median(times[1:]), 1),
         "run_page_kib": round(len(response.content) / 1024, 1),
@@ -125,7 +195,7 @@ def measure_run_page(n_episodes: int = 200_000, repeats: int = 5) -> dict:
 
 def run_page_ms_200k() -> float:
     """The headline number for `learningflow bench serve`: first render of a 200k-episode run page, in ms."""
-    return measure_run_page()["run_page_ms_200k"]
+    return measure_run_page(browser=False)["run_page_ms_200k"]
 
 
 def run(json_output: bool = False) -> dict:

@@ -11,7 +11,6 @@ import tempfile
 from functools import lru_cache
 from pathlib import Path
 
-import plotly
 from jinja2 import Environment, FileSystemLoader, StrictUndefined, select_autoescape
 from markdown_it import MarkdownIt
 from markupsafe import Markup
@@ -172,7 +171,7 @@ def to_html(data: dict, template: str = "report.html") -> str:
         .get_template(template)
         .render(
             data=data,
-            plotly_js=_asset(Path(plotly.__file__).parent / "package_data" / "plotly.min.js"),
+            plotly_js=_asset(static / "build" / "plotly-basic.min.js"),
             charts_js=_asset(static / "js" / "charts.js"),
             css=Markup((static / "css" / "app.css").read_text(encoding="utf-8")),
         )
