@@ -99,7 +99,7 @@ def _seed(n_episodes: int, stage_episodes: int) -> tuple[int, str]:
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking"]
-CHARTS_DRAWN = "(sel) => !!document.querySelector(sel + ' .main-svg')"  # plotly has drawn the first chart
+CHARTS_DRAWN = "(sel) => !!document.querySelector(sel + ' .main-svg')"  # plotly has drawn this (the last) chart
 
 
 @contextmanager
@@ -178,8 +178,8 @@ def measure_run_page(n_episodes: int = 200_000, repeats: int = 5, browser: bool 
         if browser:
             with _served(create_app()) as base:
                 pages = {
-                    "cold_run_page_ms": (f"/runs/{run_id}", "#chart-outcomes"),
-                    "cold_compare_page_ms": (f"/compare?runs={run_id}", "#compare-success"),
+                    "cold_run_page_ms": (f"/runs/{run_id}", "#chart-eps"),  # drawn last of the five
+                    "cold_compare_page_ms": (f"/compare?runs={run_id}", "#compare-return"),
                 }
                 loads = cold_loads(base, token, pages)
                 loads.pop("compare_page_bytes")

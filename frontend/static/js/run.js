@@ -15,19 +15,20 @@
     curriculum: "chart-curriculum", eps: "chart-eps",
   };
 
+  function drawNow() {
+    if (series.bin.length) { $("charts").hidden = false; $("episodes-empty").hidden = true; }
+    window.LFCharts.draw(series, IDS);
+    $("episode-count").textContent = String(series.episodes);
+    $("last-episode").textContent = series.last_index >= 0 ? String(series.last_index) : "—";
+    $("series-note").textContent = series.width > 1
+      ? `${series.episodes} episodes shown as ${series.bin.length} bins of ${series.width} (aggregated on the server).` : "";
+  }
+
   let drawPending = false;
-  function scheduleDraw() {
+  function scheduleDraw() { // live episodes arrive in bursts: one redraw per 150 ms at most
     if (drawPending) return;
     drawPending = true;
-    setTimeout(() => {
-      drawPending = false;
-      if (series.bin.length) { $("charts").hidden = false; $("episodes-empty").hidden = true; }
-      window.LFCharts.draw(series, IDS);
-      $("episode-count").textContent = String(series.episodes);
-      $("last-episode").textContent = series.last_index >= 0 ? String(series.last_index) : "—";
-      $("series-note").textContent = series.width > 1
-        ? `${series.episodes} episodes shown as ${series.bin.length} bins of ${series.width} (aggregated on the server).` : "";
-    }, 150);
+    setTimeout(() => { drawPending = false; drawNow(); }, 150);
   }
 
   function fmtDuration(s) {
@@ -241,6 +242,6 @@
 
   window.LFProposal.init({ onDecided: refreshProposal });
   setState({});
-  scheduleDraw();
+  drawNow(); // the stored series at once, without the live debounce
   connect();
 })();
