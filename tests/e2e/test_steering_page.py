@@ -29,6 +29,10 @@ def test_override_the_cell_in_the_grid_and_approve(browser, sqlite_stack):
     assert len(episodes) == 2 and {e["cell"] for e in episodes} == {"low/normal"}
     (decision,) = sqlite_stack.run(run_id)["decisions"]
     assert decision["comment"] == "low density straight away" and decision["final_cell"] == "low/normal"
+    page.reload()  # a finished run says done, without a stage bar; stages are numbered from 0 everywhere
+    expect(page.locator("#stage-row")).to_be_hidden()
+    expect(page.locator("#budget-text")).to_have_text("2 / 2 episodes · 1 of 1 stages done · done")
+    expect(page.locator("#proposals")).to_contain_text("0")
     assert errors == []
 
 

@@ -19,6 +19,7 @@ from learningflow.store.models import ApprovalMode, DecisionAction, ProposalStat
 
 Timestamp = Annotated[datetime, WithJsonSchema({"type": "string", "description": "ISO 8601 date and time"})]
 IsoTime = Annotated[str, Field(description="ISO 8601 date and time")]
+STAGE_INDEX = "the stage, numbered from 0 as everywhere (pages, reports, CLI): stage 0 is the first"
 
 
 # --- meta ---------------------------------------------------------------------------------------------------
@@ -73,7 +74,7 @@ class ProposalView(BaseModel):
 
     id: int
     run_id: int
-    stage_index: int
+    stage_index: int = Field(description=STAGE_INDEX)
     status: ProposalStatus
     stale: bool
     actionable: bool
@@ -123,7 +124,7 @@ class RunDetail(RunView):
 class EpisodeView(BaseModel):
     """One training episode (the stored row without its ids)."""
 
-    stage_index: int
+    stage_index: int = Field(description=STAGE_INDEX)
     index: int
     outcome: str = Field(description="success / collision / timeout")
     ret: float
@@ -197,7 +198,7 @@ class ProposalDetail(ProposalView):
 class ApproveResult(BaseModel):
     proposal_id: int
     status: Literal["approved"]
-    stage_index: int = Field(description="the stage the approval queued for training")
+    stage_index: int = Field(description="the stage the approval queued for training (stages are numbered from 0)")
 
 
 class RejectResult(BaseModel):
@@ -279,7 +280,7 @@ class ReplayView(BaseModel):
 
     id: int
     run_id: int
-    stage_index: int
+    stage_index: int = Field(description=STAGE_INDEX)
     cell: str
     seed: int
     outcome: str

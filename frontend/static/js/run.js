@@ -42,14 +42,17 @@
     const liveDone = Math.max(run.episodes_done, series.episodes);
     const inStage = run.state === "training" ? Math.max(0, liveDone - run.episodes_done) : 0;
     const stageLen = run.current_stage_episodes;  // from the run's schedule (rl/schedule.py)
-    $("stage-label").textContent = String(Math.min(run.stages_done + 1, run.total_stages));
+    // Stages are numbered from 0 everywhere (pages, proposals, reports, CLI, API stage_index).
+    const ended = TERMINAL.includes(run.state);
+    $("stage-row").hidden = ended; // a finished run has no current stage
+    $("stage-label").textContent = `${Math.min(run.stages_done, run.total_stages - 1)} (of 0–${run.total_stages - 1})`;
     $("stage-progress").max = stageLen;
     $("stage-progress").value = inStage;
     $("stage-text").textContent = run.state === "training" ? `${inStage} / ${stageLen} episodes` : run.state.replace("_", " ");
     $("budget-progress").max = run.total_episodes;
     $("budget-progress").value = liveDone;
-    $("budget-text").textContent =
-      `${liveDone} / ${run.total_episodes} episodes · stage ${run.stages_done} / ${run.total_stages} done`;
+    $("budget-text").textContent = `${liveDone} / ${run.total_episodes} episodes · ${run.stages_done} of ` +
+      `${run.total_stages} stages done` + (ended ? ` · ${run.state}` : "");
     const spe = stage.secondsPerEpisode;
     $("eta").textContent = spe && !TERMINAL.includes(run.state)
       ? `ETA: stage ${fmtDuration((stageLen - inStage) * spe)}, budget ${fmtDuration((run.total_episodes - liveDone) * spe)} of training (reviews not counted)`
