@@ -244,6 +244,12 @@ def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run, second_r
     expect(page.locator("#compare-success .legendtext")).to_have_count(2)
     expect(page.locator("#compare-table tbody tr")).to_have_count(2)
     expect(page.locator(f"#compare-table tr[data-run-id='{other['id']}'] .n")).to_have_text("4 ep.")
+    config = page.locator("#compare-config")  # each run's configuration side by side, differences marked
+    expect(config.locator("tr.differs th").first).to_contain_text("differs")
+    expect(config.locator("tr", has_text="Learner")).to_contain_text("net 256-128, gamma 0.99")
+    page.locator("#nav-compare").click()  # Compare is in the top navigation
+    page.wait_for_url("**/compare")
+    page.go_back()
     query = f"runs={trained_run['id']}&runs={other['id']}"
     links = page.locator("#compare-exports a")
     expect(links).to_have_text(["HTML", "Markdown", "JSON", "PDF"])

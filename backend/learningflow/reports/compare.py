@@ -66,3 +66,41 @@ def to_html(data: dict) -> str:
 def to_markdown(data: dict) -> str:
     """The comparison as Markdown (tables; the curves stay in the HTML and JSON reports)."""
     return export.to_markdown(data, "compare_report.md.j2")
+
+
+def _learner(algorithm: str) -> str:
+    """The key hyperparameters of a run's learner (they are the defaults of rl.settings.AlgoSettings)."""
+    from learningflow.rl.settings import AlgoSettings
+
+    a = AlgoSettings(algorithm=algorithm)
+    rates = (
+        f"lr actor {a.actor_lr:g} / critic {a.critic_lr:g}"
+        if algorithm in ("ppo", "a2c")
+        else f"lr {a.learning_rate:g}"
+    )
+    return f"net {'-'.join(map(str, a.net_arch))}, gamma {a.gamma:g}, {rates}, batch {a.batch_size}"
+
+
+CONFIG_ROWS = (
+    ("Scenario", lambda r: r["scenario"]),
+    ("Method", lambda r: r["method"]),
+    ("Algorithm", lambda r: r["algorithm"]),
+    ("Learner", lambda r: _learner(r["algorithm"])),
+    ("Agent team", lambda r: "rule-based (no LLM)" if r["agent_team"] == "offline" else r["agent_team"]),
+    ("Approval", lambda r: r["approval_mode"]),
+    ("Budget (episodes)", lambda r: str(r["total_episodes"])),
+    ("Stage N_C (episodes)", lambda r: str(r["stage_episodes"])),
+    ("Reward every N_R (episodes)", lambda r: str(r["reward_interval"])),
+    ("eps start / decay / floor", lambda r: "{start:g} / {decay:g} / {floor:g}".format(**r["eps_schedule"])),
+    ("Seed", lambda r: str(r["seed"])),
+)
+
+
+def config_rows(views: list[dict]) -> list[dict]:
+    """Each run's configuration side by side (views: reports.views.run_view): a row per setting, a value per run,
+    and whether the runs differ in it (the page highlights those rows)."""
+    rows = []
+    for label, value in CONFIG_ROWS:
+        values = [value(v) for v in views]
+        rows.append({"label": label, "cells": values, "differs": len(set(values)) > 1})
+    return rows

@@ -214,6 +214,7 @@ def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int
         "compare.html",
         {
             "runs": [run_view(r) for r in chosen],
+            "config": compare.config_rows([run_view(r) for r in chosen]),
             "all_runs": all_runs,
             "chosen_ids": [r.id for r in chosen],
             "error": error,
