@@ -323,3 +323,24 @@ def test_evaluate_button_fans_the_matrix_out_and_shows_it(browser, sqlite_stack,
     rows = sqlite_stack.http.get(f"/api/runs/{run_id}/evaluations").json()
     assert len(rows) == before + 1 and rows[-1]["episodes_per_cell"] == 1 and len(rows[-1]["cells"]) == 8
     assert errors == []
+
+
+def test_charts_mark_stage_boundaries_and_smoothing_is_selectable(browser, sqlite_stack, trained_run):
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/runs/{trained_run['id']}")
+    page.wait_for_selector("#chart-eps .main-svg")
+    marks = sqlite_stack.http.get(f"/api/runs/{trained_run['id']}/series").json()["marks"]
+    assert [(m["stage_index"], m["first_episode"]) for m in marks] == [(0, 0), (1, 6), (2, 12)]
+    for chart in ("chart-outcomes", "chart-return", "chart-components", "chart-curriculum", "chart-eps"):
+        shapes = page.evaluate(f"document.getElementById('{chart}').layout.shapes.map(s => s.x0)")
+        assert shapes == [6, 12], chart  # a line at each stage boundary
+    hover = page.evaluate("document.getElementById('chart-outcomes').data.at(-1).hovertext")
+    assert hover[0].startswith(f"stage 1: proposal #{marks[1]['proposal_id']}")
+    page.select_option("#smoothing", "5")
+    expect(page.locator("#chart-outcomes .gtitle")).to_have_text("Outcomes, rolling 5 episodes")
+    page.reload()  # the choice is kept
+    expect(page.locator("#smoothing")).to_have_value("5")
+    assert errors == []

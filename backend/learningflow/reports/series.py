@@ -13,6 +13,7 @@ import math
 
 from sqlalchemy import Integer, case, func, select
 from sqlmodel import Session
+from sqlmodel import select as rows_of
 
 from learningflow.rl.schedule import RunSchedule
 from learningflow.sim.outcomes import OUTCOMES
@@ -31,7 +32,12 @@ def bin_width(n_episodes: int, max_points: int = MAX_POINTS) -> int:
 
 
 def run_series(session: Session, run_id: int, max_points: int = MAX_POINTS) -> dict:
-    """Binned curves: counts per outcome, mean return, mean of every component, eps, curriculum timeline."""
+    """Binned curves: counts per outcome, mean return, mean of every component, eps, curriculum timeline; and
+    the stage marks the charts draw."""
+    return {**_binned(session, run_id, max_points), "marks": stage_marks(session, run_id)}
+
+
+def _binned(session: Session, run_id: int, max_points: int) -> dict:
     run = session.get(Run, run_id)
     eps_of = RunSchedule.of(run).eps_at  # the schedule is validated once, not per bin
 
@@ -47,6 +53,31 @@ def run_series(session: Session, run_id: int, max_points: int = MAX_POINTS) -> d
     w = math.ceil(need / rollup.WIDTH) * rollup.WIDTH
     names, rows = _from_rollup(session, run_id, w // rollup.WIDTH)
     return _merge(rows, names, w, n, last, eps_of)
+
+
+def stage_marks(session: Session, run_id: int) -> list[dict]:
+    """Each started stage's first episode, its proposal, and whether it trained a new reward (the charts draw a
+    line at every stage boundary, a solid one where the reward was revised; hovering names the proposal)."""
+    from learningflow.reward import code_hash
+    from learningflow.runs.memory import approval_of
+    from learningflow.store.models import Stage
+
+    schedule = RunSchedule.of(session.get(Run, run_id))
+    marks, previous = [], None
+    for stage in session.exec(rows_of(Stage).where(Stage.run_id == run_id).order_by(Stage.index)).all():
+        approval = approval_of(session, stage.proposal_id)
+        digest = code_hash(approval.final_code) if approval else previous
+        marks.append(
+            {
+                "stage_index": stage.index,
+                "first_episode": schedule.first_episode(stage.index),
+                "proposal_id": stage.proposal_id,
+                "reward_revised": previous is not None and digest != previous,
+                "cell": (approval.final_cell if approval else "") or "",
+            }
+        )
+        previous = digest
+    return marks
 
 
 def _from_episodes(session: Session, run_id: int, w: int) -> tuple[list[str], list]:

@@ -145,6 +145,16 @@ class SeriesTimeline(BaseModel):
     count: list[int]
 
 
+class StageMark(BaseModel):
+    """Where a stage begins on the charts' episode axis, and what it trained (`reports.series.stage_marks`)."""
+
+    stage_index: int = Field(description=STAGE_INDEX)
+    first_episode: int
+    proposal_id: int
+    reward_revised: bool = Field(description="the stage trained another reward than the stage before")
+    cell: str
+
+
 class SeriesView(BaseModel):
     """Chart curves in bins of `width` consecutive episodes (`reports.series.run_series`)."""
 
@@ -161,6 +171,7 @@ class SeriesView(BaseModel):
     eps: list[float]
     components: dict[str, list[float | None]] = Field(description="mean of every reward component per bin")
     timeline: SeriesTimeline
+    marks: list[StageMark] = Field(description="every started stage: where it begins, its proposal, new reward?")
 
 
 # --- proposals and review -------------------------------------------------------------------------------------

@@ -3,7 +3,7 @@
 // Used by the run page, the compare page and the exported HTML reports (window.LFCharts).
 (function () {
   "use strict";
-  const WINDOW = 20; // episodes in the rolling S/C/TO window
+  let WINDOW = 20; // episodes in the rolling S/C/TO window (the run page's smoothing select sets it)
   const OUTCOMES = ["success", "collision", "timeout"];
   const COLORS = { success: "#2e7d32", collision: "#c62828", timeout: "#ef6c00" };
 
@@ -11,6 +11,7 @@
     return {
       width: 1, episodes: 0, last_index: -1, bin: [], count: [], success: [], collision: [], timeout: [],
       ret: [], stage: [], eps: [], components: {}, timeline: { bin: [], cell: [], eps_pick: [], count: [] },
+      marks: [],
     };
   }
 
@@ -61,11 +62,36 @@
   const xs = (s) => s.bin.map((b) => b * s.width);
 
   function layout(title, ytitle, extra) {
-    return Object.assign({
-      title: { text: title, font: { size: 14 } }, uirevision: "keep", margin: { t: 36, r: 10, l: 50, b: 40 },
-      xaxis: { title: { text: "episode" } }, yaxis: { title: { text: ytitle } }, legend: { orientation: "h", y: -0.25 },
-      height: 300,
+    return Object.assign({ // the legend sits above the plot, right of the title: it never covers the x-axis title
+      title: { text: title, font: { size: 14 }, x: 0, xanchor: "left" }, uirevision: "keep",
+      margin: { t: 56, r: 10, l: 50, b: 44 }, xaxis: { title: { text: "episode" } }, yaxis: { title: { text: ytitle } },
+      legend: { orientation: "h", x: 1, xanchor: "right", y: 1.02, yanchor: "bottom" }, height: 320,
     }, extra || {});
+  }
+
+  /** Stage boundaries as vertical lines (solid purple where the reward was revised) and a hover marker on each
+   * naming the stage and its proposal; drawn on a hidden second y axis so they fit any chart's scale. */
+  function withMarks(traces, lay, marks) {
+    const shown = (marks || []).filter((m) => m.stage_index > 0);
+    if (!shown.length) return [traces, lay];
+    lay.shapes = shown.map((m) => ({
+      type: "line", xref: "x", yref: "paper", x0: m.first_episode, x1: m.first_episode, y0: 0, y1: 1,
+      line: m.reward_revised ? { color: "#7b1fa2", width: 1.5 } : { color: "#9aa3af", width: 1, dash: "dot" },
+    }));
+    lay.yaxis2 = { overlaying: "y", range: [0, 1], visible: false, fixedrange: true };
+    const hover = {
+      x: shown.map((m) => m.first_episode), y: shown.map(() => 0.97), yaxis: "y2", type: "scatter", mode: "markers",
+      marker: { symbol: "triangle-down", size: 8, color: shown.map((m) => (m.reward_revised ? "#7b1fa2" : "#9aa3af")) },
+      hovertext: shown.map((m) => `stage ${m.stage_index}: proposal #${m.proposal_id}, ${m.cell || "cell ?"}` +
+        (m.reward_revised ? ", reward revised" : "")),
+      hoverinfo: "text", showlegend: false, name: "stages",
+    };
+    return [traces.concat([hover]), lay];
+  }
+
+  function react(id, traces, lay, marks) {
+    const [t, l] = withMarks(traces, lay, marks);
+    Plotly.react(id, t, l, CONFIG);
   }
 
   // No cloud actions in the toolbar: nothing on these pages is sent anywhere.
@@ -75,14 +101,14 @@
     if (!window.Plotly || s.bin.length === 0) return false;
     const x = xs(s);
     const per = s.width > 1 ? ` (bins of ${s.width} episodes)` : "";
-    Plotly.react(ids.outcomes, OUTCOMES.map((o) => ({
+    react(ids.outcomes, OUTCOMES.map((o) => ({
       x, y: rolling(s, o), name: `${o} %`, mode: "lines", line: { color: COLORS[o] },
-    })), layout(`Outcomes, rolling ${WINDOW} episodes`, "%", { yaxis: { range: [0, 100], title: { text: "%" } } }), CONFIG);
-    Plotly.react(ids.ret, [{ x, y: s.ret, name: "return", mode: s.width > 1 || x.length > 300 ? "lines" : "lines+markers", marker: { size: 4 } }],
-      layout(`Episode return${per}`, "return"), CONFIG);
+    })), layout(`Outcomes, rolling ${WINDOW} episodes`, "%", { yaxis: { range: [0, 100], title: { text: "%" } } }), s.marks);
+    react(ids.ret, [{ x, y: s.ret, name: "return", mode: s.width > 1 || x.length > 300 ? "lines" : "lines+markers", marker: { size: 4 } }],
+      layout(`Episode return${per}`, "return"), s.marks);
     const names = Object.keys(s.components).sort();
-    Plotly.react(ids.components, names.map((n) => ({ x, y: s.components[n], name: n, mode: "lines", connectgaps: false })),
-      layout(`Reward components, sum per episode${per}`, "value"), CONFIG);
+    react(ids.components, names.map((n) => ({ x, y: s.components[n], name: n, mode: "lines", connectgaps: false })),
+      layout(`Reward components, sum per episode${per}`, "value"), s.marks);
     if (ids.curriculum) {
       const t = s.timeline;
       const pick = (flag) => {
@@ -94,12 +120,12 @@
           marker: flag ? { symbol: "x", size: 8, color: "#ef6c00" } : { symbol: "square", size: 7, color: "#2457c5" },
         };
       };
-      Plotly.react(ids.curriculum, [pick(false), pick(true)],
-        layout("Curriculum cell over episodes", "", { yaxis: { type: "category", automargin: true } }), CONFIG);
+      react(ids.curriculum, [pick(false), pick(true)],
+        layout("Curriculum cell over episodes", "", { yaxis: { type: "category", automargin: true } }), s.marks);
     }
     if (ids.eps) {
-      Plotly.react(ids.eps, [{ x, y: s.eps, name: "eps", mode: "lines", line: { shape: "hv" } }],
-        layout("Curriculum exploration eps", "eps", { yaxis: { range: [0, 1.05 * Math.max(0.3, ...s.eps)], title: { text: "eps" } } }), CONFIG);
+      react(ids.eps, [{ x, y: s.eps, name: "eps", mode: "lines", line: { shape: "hv" } }],
+        layout("Curriculum exploration eps", "eps", { yaxis: { range: [0, 1.05 * Math.max(0.3, ...s.eps)], title: { text: "eps" } } }), s.marks);
     }
     return true;
   }
@@ -152,5 +178,10 @@
     return true;
   }
 
-  window.LFCharts = Object.freeze({ emptySeries, addEpisode, rolling, draw, overlay, bands, xs, recentRates, WINDOW });
+  /** The rolling window of the outcome curves, in episodes (the run page's smoothing select). */
+  function setWindow(episodes) { WINDOW = Math.max(1, Math.round(episodes)); }
+
+  window.LFCharts = Object.freeze({
+    emptySeries, addEpisode, rolling, draw, overlay, bands, xs, recentRates, setWindow, window: () => WINDOW,
+  });
 })();

@@ -244,6 +244,15 @@
   });
 
   window.LFProposal.init({ onDecided: refreshProposal });
+  const smoothing = $("smoothing");
+  const chosen = Number(localStorage.getItem("lf-smoothing")) || 20;
+  if ([...smoothing.options].some((o) => Number(o.value) === chosen)) smoothing.value = String(chosen);
+  window.LFCharts.setWindow(Number(smoothing.value));
+  smoothing.addEventListener("change", () => {
+    localStorage.setItem("lf-smoothing", smoothing.value);
+    window.LFCharts.setWindow(Number(smoothing.value));
+    drawNow();
+  });
   setState({});
   drawNow(); // the stored series at once, without the live debounce
   connect();
