@@ -344,3 +344,21 @@ def test_charts_mark_stage_boundaries_and_smoothing_is_selectable(browser, sqlit
     page.reload()  # the choice is kept
     expect(page.locator("#smoothing")).to_have_value("5")
     assert errors == []
+
+
+def test_a_stage_checkpoint_downloads_as_an_sb3_zip_that_ppo_loads(sqlite_stack, trained_run):
+    import io
+
+    from stable_baselines3 import PPO
+
+    run_id = trained_run["id"]
+    page = sqlite_stack.http.get(f"/runs/{run_id}").text
+    assert f'href="/runs/{run_id}/stages/1/model.zip"' in page  # linked from the run page
+    response = sqlite_stack.http.get(f"/runs/{run_id}/stages/1/model.zip")
+    assert response.status_code == 200 and response.headers["content-type"] == "application/zip"
+    assert f"learningflow-run{run_id}-stage1-ppo.zip" in response.headers["content-disposition"]
+    model = PPO.load(io.BytesIO(response.content), device="cpu")
+    action, _ = model.predict(model.observation_space.sample(), deterministic=True)
+    assert model.action_space.contains(action)
+    missing = sqlite_stack.http.get(f"/runs/{run_id}/stages/99/model.zip")
+    assert missing.status_code == 404 and "no checkpoint of stage 99" in missing.json()["detail"]

@@ -133,3 +133,32 @@ def create_replay(run_id: int, body: ReplayCreate) -> dict:
 def read_replay(replay_id: int, session: SessionDep) -> dict:
     replay = get_row(session, Replay, replay_id, "replay")
     return replay_view(replay, with_data=True)
+
+
+@router.get(
+    "/runs/{run_id}/stages/{stage_index}/model.zip",
+    response_class=Response,
+    responses={200: {"content": {"application/zip": {}}}},
+)
+def stage_model(run_id: int, stage_index: int, session: SessionDep) -> Response:
+    """A stage's trained policy as the SB3 zip that `PPO.load` (or A2C / DQN / SAC) reads, without our state."""
+    from learningflow.rl.checkpoint import CheckpointError, read_checkpoint
+    from learningflow.runs import Conflict, NotFound
+    from learningflow.store.models import Checkpoint
+
+    run = get_run(session, run_id)
+    row = session.exec(
+        select(Checkpoint).where(Checkpoint.run_id == run_id, Checkpoint.stage_index == stage_index)
+    ).first()
+    if row is None:
+        raise NotFound(f"run {run_id} has no checkpoint of stage {stage_index} (stages done: {run.stages_done})")
+    try:
+        checkpoint = read_checkpoint(row.path)
+    except CheckpointError as exc:
+        raise Conflict(str(exc)) from None
+    name = f"learningflow-run{run_id}-stage{stage_index}-{checkpoint.state.algorithm}.zip"
+    return Response(
+        checkpoint.model,
+        media_type="application/zip",
+        headers={"Content-Disposition": f'attachment; filename="{name}"'},
+    )
