@@ -7,6 +7,7 @@ memory from the stored rows), `planning`, `review`, `recovery` (failed rounds), 
 """
 
 from learningflow.runs.controls import control_run
+from learningflow.runs.deletion import delete_run
 from learningflow.runs.dispatch import Dispatcher
 from learningflow.runs.errors import Conflict, Invalid, NotFound, RejectedEdit, WorkflowError, get_row, get_run
 from learningflow.runs.memory import build_memory
@@ -28,6 +29,7 @@ __all__ = [
     "build_memory",
     "control_run",
     "create_run",
+    "delete_run",
     "get_row",
     "get_run",
     "plan",

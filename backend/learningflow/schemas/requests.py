@@ -259,6 +259,24 @@ class UserUpdate(RequestBody):
     must_change_password: bool | None = None
 
 
+RUN_SORTS = ("newest", "oldest", "name", "state")
+
+
+class RunQuery(RequestBody):
+    """Which runs to list: search by name, filter by state / scenario / method / algorithm / agent team, sort,
+    and a page of them (no page asked: every match)."""
+
+    q: str = Field(default="", max_length=200, description="part of the run's name (any case)")
+    state: Literal["planning", "awaiting_review", "training", "paused", "done", "failed", "stopped", ""] = ""
+    scenario: str = Field(default="", max_length=50)
+    method: str = Field(default="", max_length=50)
+    algorithm: str = Field(default="", max_length=10)
+    agent_team: str = Field(default="", max_length=20)
+    sort: Literal["newest", "oldest", "name", "state"] = "newest"
+    page: int | None = Field(default=None, ge=1, le=1_000_000)
+    per_page: int = Field(default=50, ge=1, le=500)
+
+
 class PasswordChange(RequestBody):
     """Change your own password: the current one proves it is you."""
 
@@ -373,7 +391,7 @@ class ExperimentAction(RequestBody):
 
 
 # Every request body model of this module (the API tests check each is documented and rejects unknown keys).
-PARTS = (Feedback,)  # request models only ever nested in a body
+PARTS = (Feedback, RunQuery)  # request models only ever nested in a body, or read from the query string
 REQUEST_MODELS: tuple[type[RequestBody], ...] = tuple(
     m
     for m in list(globals().values())

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from typing import Annotated
+from urllib.parse import urlencode
 
 from fastapi import APIRouter, Query, Request
 from fastapi.responses import HTMLResponse, RedirectResponse
@@ -11,11 +12,13 @@ from pydantic import ValidationError
 from sqlalchemy import func
 from sqlmodel import Session, select
 
+from learningflow.agents.registry import TEAMS
 from learningflow.api.deps import DispatcherDep, SessionDep
 from learningflow.api.routes.preferences import run_preferences
 from learningflow.api.routes.reports import replay_view
 from learningflow.api.templating import templates
 from learningflow.reports import compare
+from learningflow.reports.runs_list import find_runs
 from learningflow.reports.series import run_series
 from learningflow.reports.steering import steering_view
 from learningflow.reports.views import (
@@ -32,11 +35,11 @@ from learningflow.reports.views import (
 from learningflow.rl.presets import PRESETS
 from learningflow.rl.settings import ALGORITHMS
 from learningflow.runs import WorkflowError, create_run, get_row, get_run
-from learningflow.schemas import RunCreate
+from learningflow.schemas import RunCreate, RunQuery
 from learningflow.schemas.requests import PREFERENCE_TAGS
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
-from learningflow.store.models import Proposal, Replay, Run, RunEvent
+from learningflow.store.models import Proposal, Replay, Run, RunEvent, RunState
 
 router = APIRouter(include_in_schema=False)
 
@@ -61,13 +64,30 @@ APPROVAL_MODES = {
 }
 
 
-def _index(request: Request, session, form: dict | None = None, errors: dict | None = None, status: int = 200):
-    runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
+def _index(
+    request: Request,
+    session,
+    form: dict | None = None,
+    errors: dict | None = None,
+    status: int = 200,
+    query: RunQuery | None = None,
+):
+    query = (query or RunQuery()).model_copy(update={"page": (query.page if query else None) or 1})
+    found, total = find_runs(session, query)
+    pages = max(1, -(-total // query.per_page))
+    filters = query.model_dump(exclude={"page"}, exclude_defaults=True)
     return templates.TemplateResponse(
         request,
         "index.html",
         {
-            "runs": runs,
+            "runs": [run_view(r) for r in found],
+            "query": query,
+            "total": total,
+            "pages": pages,
+            "page_link": lambda page: "/?" + urlencode({**filters, "page": page}),
+            "filtered": bool(filters),
+            "states": [s.value for s in RunState],
+            "teams": list(TEAMS),
             "scenarios": list(SCENARIOS),
             "modes": APPROVAL_MODES,
             "methods": {name: preset.label for name, preset in PRESETS.items()},
@@ -105,8 +125,8 @@ def _nested(form: dict) -> dict:
 
 
 @router.get("/", response_class=HTMLResponse)
-def index(request: Request, session: SessionDep):
-    return _index(request, session)
+def index(request: Request, session: SessionDep, query: Annotated[RunQuery, Query()]):
+    return _index(request, session, query=query)
 
 
 @router.post("/runs", response_class=HTMLResponse)

@@ -2,11 +2,14 @@
 
 from __future__ import annotations
 
-from fastapi import APIRouter
+from typing import Annotated
+
+from fastapi import APIRouter, Query, Response
 from sqlmodel import select
 
 from learningflow import runs
 from learningflow.api.deps import ActorDep, DispatcherDep, SessionDep
+from learningflow.reports.runs_list import find_runs
 from learningflow.reports.views import (
     decision_view,
     decisions,
@@ -15,15 +18,25 @@ from learningflow.reports.views import (
     proposal_view,
     run_view,
 )
-from learningflow.schemas import EpisodeView, ProposalView, RunCreate, RunDetail, RunView
-from learningflow.store.models import Episode, Proposal, Run
+from learningflow.schemas import EpisodeView, ProposalView, RunCreate, RunDetail, RunQuery, RunView
+from learningflow.store.models import Episode, Proposal
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
 
 
 @router.get("", response_model=list[RunView])
-def list_runs(session: SessionDep) -> list[dict]:
-    return [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
+def list_runs(session: SessionDep, response: Response, query: Annotated[RunQuery, Query()]) -> list[dict]:
+    """Runs, newest first; search and filter them, sort, and ask for a page (X-Total-Count: all matches)."""
+    found, total = find_runs(session, query)
+    response.headers["X-Total-Count"] = str(total)
+    return [run_view(r) for r in found]
+
+
+@router.delete("/{run_id}", status_code=204)
+def delete_run(run_id: int) -> Response:
+    """Delete an ended run with its episodes, proposals, checkpoints and replays (a living one: stop it first)."""
+    runs.delete_run(run_id)
+    return Response(status_code=204)
 
 
 @router.post("", status_code=201, response_model=RunView)

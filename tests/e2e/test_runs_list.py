@@ -1,0 +1,63 @@
+"""The runs list that scales: search, filters, sort, pages (in a real browser), and deleting an ended run with
+its checkpoint files; a living run is refused."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from playwright.sync_api import expect
+
+pytestmark = pytest.mark.browser
+
+
+def _run(stack, name: str, **fields) -> dict:
+    body = {"name": name, "total_episodes": 2, "stage_episodes": 2, "approval_mode": "auto", **fields}
+    return stack.http.post("/api/runs", json=body).raise_for_status().json()
+
+
+def test_search_filter_pages_and_delete(browser, sqlite_stack):
+    stack = sqlite_stack
+    done = _run(stack, "zz-list vanilla done", method="vanilla")
+    living = _run(stack, "zz-list manual waiting", approval_mode="manual")
+    stack.wait_state(done["id"], "done", timeout=180)
+    stack.wait_state(living["id"], "awaiting_review", timeout=120)
+
+    api = stack.http.get("/api/runs", params={"q": "ZZ-LIST", "method": "vanilla"})
+    assert [r["id"] for r in api.json()] == [done["id"]] and api.headers["x-total-count"] == "1"
+    paged = stack.http.get("/api/runs", params={"q": "zz-list", "sort": "name", "page": 2, "per_page": 1})
+    assert [r["id"] for r in paged.json()] == [done["id"]] and paged.headers["x-total-count"] == "2"
+    assert stack.http.get("/api/runs", params={"state": "flying"}).status_code == 422
+
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    stack.login(page)
+    page.goto(f"{stack.base_url}/?q=zz-list&per_page=1&sort=name")
+    expect(page.locator("#runs-count")).to_have_text("2 runs match · page 1 of 2")
+    expect(page.locator("#runs-table tbody tr")).to_have_count(1)
+    page.locator("#page-next").click()
+    expect(page.locator(f"#runs-table tr[data-run-id='{done['id']}']")).to_be_visible()
+    page.goto(f"{stack.base_url}/")
+    page.fill("#runs-filter input[name=q]", "zz-list")
+    page.select_option("#runs-filter select[name=state]", "awaiting_review")
+    page.locator("#runs-filter button[type=submit]").click()
+    expect(page.locator("#runs-table tbody tr")).to_have_count(1)
+    expect(page.locator(f"tr[data-run-id='{living['id']}'] button.run-delete")).to_have_count(0)  # living: no delete
+    page.goto(f"{stack.base_url}/?q=nothing-has-this-name")
+    expect(page.locator("#runs-empty")).to_contain_text("No run matches these filters")
+
+    checkpoints = Path(stack.env["LEARNINGFLOW_DATA_DIR"]) / "checkpoints" / f"run{done['id']}"
+    assert any(checkpoints.glob("*.zip"))
+    page.goto(f"{stack.base_url}/?q=zz-list")
+    button = page.locator(f"tr[data-run-id='{done['id']}'] button.run-delete")
+    button.click()
+    expect(button).to_have_text("Confirm delete")  # the first click only arms it
+    button.click()
+    expect(page.locator(f"tr[data-run-id='{done['id']}']")).to_have_count(0)
+    assert stack.http.get(f"/api/runs/{done['id']}").status_code == 404
+    assert not checkpoints.exists()
+    refused = stack.http.delete(f"/api/runs/{living['id']}")
+    assert refused.status_code == 409 and "stop it first" in refused.json()["detail"]
+    assert stack.http.get(f"/api/runs/{living['id']}").status_code == 200
+    assert errors == []
