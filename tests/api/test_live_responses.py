@@ -5,6 +5,7 @@ validate against the response models."""
 from __future__ import annotations
 
 import pytest
+from fastapi import Response
 from learningflow.auth.service import Principal
 from learningflow.schemas import (
     AgentCallDetail,
@@ -14,6 +15,7 @@ from learningflow.schemas import (
     ProposalDetail,
     ProposalView,
     RunDetail,
+    RunQuery,
     RunView,
     SeriesView,
     TokenView,
@@ -75,7 +77,7 @@ def test_live_responses_lose_nothing(sqlite_stack, stack_db):
         principal = Principal(admin.id, admin.username, admin.role, "token")
 
     checks = [  # (path template, url, endpoint arguments, model of the body)
-        ("/api/runs", "/api/runs", {}, list[RunView]),
+        ("/api/runs", "/api/runs", {"query": RunQuery(), "response": Response()}, list[RunView]),
         ("/api/runs/{run_id}", f"/api/runs/{run_id}", {"run_id": run_id}, RunDetail),
         ("/api/runs/{run_id}/proposals", f"/api/runs/{run_id}/proposals", {"run_id": run_id}, list[ProposalView]),
         (

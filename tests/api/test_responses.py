@@ -11,13 +11,14 @@ from datetime import UTC, datetime
 from types import SimpleNamespace
 
 import pytest
+from fastapi import Response
 from fastapi.testclient import TestClient
 from learningflow import runs
 from learningflow.auth import service
 from learningflow.auth.service import Principal
 from learningflow.reports.views import agent_call_view, run_view
 from learningflow.reward import check_edit
-from learningflow.schemas import RunDetail, RunView
+from learningflow.schemas import RunDetail, RunQuery, RunView
 from learningflow.store.db import get_engine, session_scope
 from learningflow.store.models import AgentCall, ApiToken, Episode, Evaluation, Replay, Role, User
 from sqlmodel import Session, select
@@ -187,7 +188,7 @@ def test_every_json_route_returns_what_its_endpoint_built(api, monkeypatch):
         problems += _same_as_endpoint(api, "/api/runs/{run_id}/proposals", f"/api/runs/{rid}/proposals", run_id=rid)
         problems += _same_as_endpoint(api, "/api/runs/{run_id}/audit", f"/api/runs/{rid}/audit", run_id=rid)
         problems += _same_as_endpoint(api, "/api/runs/{run_id}/agent-calls", f"/api/runs/{rid}/agent-calls", run_id=rid)
-    problems += _same_as_endpoint(api, "/api/runs")
+    problems += _same_as_endpoint(api, "/api/runs", query=RunQuery(), response=Response())
     problems += _same_as_endpoint(
         api, "/api/runs/{run_id}/episodes", f"/api/runs/{run_id}/episodes", run_id=run_id, after=-1, limit=1000
     )

@@ -18,7 +18,7 @@ KEYS = {
     "serve": {"sse_p99_ms", "ingest_episodes_per_s", "run_page_ms_200k"},
     "sim": {"ratio_mpc_overhead"},
     "sandbox": set(),
-    "page": {"run_page_ms_200k", "cold_run_page_ms", "cold_compare_page_ms", "run_page_bytes"},
+    "page": {"run_page_ms_200k", "cold_run_page_ms", "cold_compare_page_ms", "run_page_bytes", "runs_list_ms_10k"},
     "experiment": {
         "experiment_runs_per_hour_1worker",
         "experiment_runs_per_hour_2workers",

@@ -97,6 +97,7 @@ def _seed(n_episodes: int, stage_episodes: int) -> tuple[int, str]:
     return run_id, token
 
 
+RUNS_LISTED = 10_000  # runs in the database for the runs-list timing (the page shows 50 at a time)
 CHROMIUM = "/usr/bin/chromium"
 CHROMIUM_ARGS = ["--no-sandbox", "--disable-gpu", "--disable-background-networking"]
 CHARTS_DRAWN = "(sel) => !!document.querySelector(sel + ' .main-svg')"  # plotly has drawn this (the last) chart
@@ -174,6 +175,8 @@ def measure_run_page(n_episodes: int = 200_000, repeats: int = 5, browser: bool 
                 times.append(1000 * (time.perf_counter() - t0))
                 response.raise_for_status()
             series = client.get(f"/api/runs/{run_id}/series").json()
+            _seed_runs(RUNS_LISTED - 1)
+            listing = runs_list_ms(client, RUNS_LISTED)
         loads = {}
         if browser:
             with _served(create_app()) as base:
@@ -185,12 +188,53 @@ def measure_run_page(n_episodes: int = 200_000, repeats: int = 5, browser: bool 
                 loads.pop("compare_page_bytes")
     return {
         **loads,
+        **listing,
         "run_page_ms_200k": round(times[0], 1),
         "run_page_ms_200k_warm_median": round(statistics.median(times[1:]), 1),
         "run_page_kib": round(len(response.content) / 1024, 1),
         "run_page_points_per_curve": len(series["bin"]),
         "run_page_episodes": n_episodes,
     }
+
+
+def _seed_runs(n: int) -> None:
+    """n more finished runs (names, scenarios, methods spread), for the runs-list timing."""
+    from sqlalchemy import insert
+
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Run, utcnow
+
+    now, methods = utcnow(), ("vanilla", "learningflow", "learningflow_no_analysis")
+    rows = [
+        {
+            "name": f"bench run {i}",
+            "scenario": ("merging", "overtaking")[i % 2],
+            "method": methods[i % 3],
+            "state": "done",
+            "total_episodes": 100,
+            "episodes_done": 100,
+            "eps_schedule": {},
+            "active_reward_code": "",
+            "created_at": now,
+            "updated_at": now,
+        }
+        for i in range(n)
+    ]
+    with session_scope() as session:
+        session.execute(insert(Run), rows)
+
+
+def runs_list_ms(client, n_runs: int, repeats: int = 3) -> dict:
+    """Median ms of the runs list page (first page of 50) and of a filtered search, over `n_runs` runs."""
+    timings = {}
+    for key, path in (("runs_list_ms_10k", "/"), ("runs_search_ms_10k", "/?q=run+99&method=vanilla&sort=name")):
+        times = []
+        for _ in range(repeats):
+            t0 = time.perf_counter()
+            client.get(path).raise_for_status()
+            times.append(1000 * (time.perf_counter() - t0))
+        timings[key] = round(statistics.median(times), 1)
+    return {**timings, "runs_listed": n_runs}
 
 
 def run_page_ms_200k() -> float:

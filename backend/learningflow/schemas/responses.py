@@ -217,6 +217,11 @@ class RejectResult(BaseModel):
     status: Literal["rejected"]
 
 
+class RunDeleted(BaseModel):
+    run_id: int
+    deleted: Literal[True]
+
+
 class ReplanResult(BaseModel):
     proposal_id: int
     status: Literal["replanned"]

@@ -18,7 +18,7 @@ from learningflow.reports.views import (
     proposal_view,
     run_view,
 )
-from learningflow.schemas import EpisodeView, ProposalView, RunCreate, RunDetail, RunQuery, RunView
+from learningflow.schemas import EpisodeView, ProposalView, RunCreate, RunDeleted, RunDetail, RunQuery, RunView
 from learningflow.store.models import Episode, Proposal
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
@@ -32,11 +32,11 @@ def list_runs(session: SessionDep, response: Response, query: Annotated[RunQuery
     return [run_view(r) for r in found]
 
 
-@router.delete("/{run_id}", status_code=204)
-def delete_run(run_id: int) -> Response:
+@router.delete("/{run_id}", response_model=RunDeleted)
+def delete_run(run_id: int) -> dict:
     """Delete an ended run with its episodes, proposals, checkpoints and replays (a living one: stop it first)."""
     runs.delete_run(run_id)
-    return Response(status_code=204)
+    return {"run_id": run_id, "deleted": True}
 
 
 @router.post("", status_code=201, response_model=RunView)
