@@ -202,22 +202,20 @@ def _seed_runs(n: int) -> None:
     from sqlalchemy import insert
 
     from learningflow.store.db import session_scope
-    from learningflow.store.models import Run, utcnow
+    from learningflow.store.models import Run
 
-    now, methods = utcnow(), ("vanilla", "learningflow", "learningflow_no_analysis")
+    methods = ("vanilla", "learningflow", "learningflow_no_analysis")
     rows = [
-        {
-            "name": f"bench run {i}",
-            "scenario": ("merging", "overtaking")[i % 2],
-            "method": methods[i % 3],
-            "state": "done",
-            "total_episodes": 100,
-            "episodes_done": 100,
-            "eps_schedule": {},
-            "active_reward_code": "",
-            "created_at": now,
-            "updated_at": now,
-        }
+        Run(
+            name=f"bench run {i}",
+            scenario=("merging", "overtaking")[i % 2],
+            method=methods[i % 3],
+            state="done",
+            total_episodes=100,
+            stage_episodes=100,
+            episodes_done=100,
+            active_reward_code="",
+        ).model_dump(exclude={"id"})  # every column's default filled in, as the ORM would
         for i in range(n)
     ]
     with session_scope() as session:

@@ -39,7 +39,7 @@ from learningflow.schemas import RunCreate, RunQuery
 from learningflow.schemas.requests import PREFERENCE_TAGS
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
-from learningflow.store.models import Proposal, Replay, Run, RunEvent, RunState
+from learningflow.store.models import Proposal, Replay, RunEvent, RunState
 
 router = APIRouter(include_in_schema=False)
 
@@ -145,6 +145,9 @@ async def create_run_form(request: Request, session: SessionDep, dispatcher: Dis
     return RedirectResponse(f"/runs/{run.id}", status_code=303)
 
 
+PICKER_RUNS = 200  # runs the compare page offers to tick (the newest); others by id in the address
+
+
 def candidate_policies(proposal: Proposal | None) -> list[dict]:
     """The latest proposal's reward candidates whose short-evaluation policy was kept (replayable)."""
     if proposal is None:
@@ -226,7 +229,9 @@ def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int
         chosen = [get_run(session, run_id) for run_id in (compare.chosen_ids(runs) if runs else [])]
     except WorkflowError as exc:
         chosen, error, status = [], str(exc), exc.status_code
-    all_runs = [run_view(r) for r in session.exec(select(Run).order_by(Run.id.desc())).all()]
+    newest, total = find_runs(session, RunQuery(page=1, per_page=PICKER_RUNS))  # the picker scales: newest only
+    picked = [r for r in chosen if r.id not in {n.id for n in newest}]
+    all_runs = [run_view(r) for r in picked + newest]
     series = {r.id: run_series(session, r.id, max_points=compare.COMPARE_POINTS) for r in chosen}
     evaluations = {r.id: evaluation_view(session, r.id) for r in chosen}
     return templates.TemplateResponse(
@@ -236,6 +241,7 @@ def compare_page(request: Request, session: SessionDep, runs: Annotated[list[int
             "runs": [run_view(r) for r in chosen],
             "config": compare.config_rows([run_view(r) for r in chosen]),
             "all_runs": all_runs,
+            "more_runs": max(0, total - len(newest)),
             "chosen_ids": [r.id for r in chosen],
             "error": error,
             "evaluations": evaluations,
