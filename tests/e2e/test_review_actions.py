@@ -51,7 +51,8 @@ def test_edit_with_syntax_error_blocks_then_edit_and_approve(browser, sqlite_sta
     page.evaluate("code => LFProposal.editor().setValue(code)", BAD_CODE)
     page.locator("#approve-edited").click()
     # The API's error is marked on line 3 of the editor and the approval is blocked.
-    expect(page.locator("#editor .cm-lf-errorMessage")).to_contain_text("line 3", timeout=30_000)
+    expect(page.locator("#editor .cm-lf-errorMessage")).to_contain_text("Line 3: syntax error", timeout=30_000)
+    assert "line 3" not in page.locator("#editor .cm-lf-errorText").inner_text()  # said once, not "Line 3: line 3"
     expect(page.locator("#editor .cm-lf-errorLine")).to_have_count(1)
     expect(page.locator("#edit-result")).to_contain_text("Approval is blocked")
     assert sqlite_stack.http.get(f"/api/proposals/{proposal_id}").json()["status"] == "pending"

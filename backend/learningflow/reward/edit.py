@@ -28,7 +28,10 @@ class EditCheck:
 
     @property
     def summary(self) -> str:
-        first = self.errors[0].message if self.errors else "it failed its checks"
+        error = self.errors[0] if self.errors else None
+        first = (f"line {error.line}: " if error and error.line else "") + (
+            error.message if error else "it failed its checks"
+        )
         return f"edited reward code is rejected: {first}"
 
     def to_dict(self) -> dict:
@@ -43,6 +46,6 @@ def check_edit(code: str, scenario: str) -> EditCheck:
         return EditCheck(ok=False, errors=[EditError(None, f"the sandbox could not run: {exc}")])
     errors = []
     for text in report.errors:
-        m = _LINE.match(text)
-        errors.append(EditError(int(m.group(1)) if m else None, text))
+        m = _LINE.match(text)  # the line moves to its own field: the editor shows "Line 4: <message>" once
+        errors.append(EditError(int(m.group(1)), text[m.end() :]) if m else EditError(None, text))
     return EditCheck(ok=report.ok, errors=errors, warnings=list(report.warnings))

@@ -91,7 +91,8 @@
     const list = document.createElement("ul");
     for (const err of check.errors || []) {
       if (err.line) window.LFReview.markError(current.editor, err.line, err.message);
-      const li = document.createElement("li"); li.className = "error"; li.textContent = err.message; list.appendChild(li);
+      const li = document.createElement("li"); li.className = "error";
+      li.textContent = err.line ? `Line ${err.line}: ${err.message}` : err.message; list.appendChild(li);
     }
     for (const w of check.warnings || []) {
       const li = document.createElement("li"); li.className = "warning"; li.textContent = `warning: ${w}`; list.appendChild(li);
