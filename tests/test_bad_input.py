@@ -105,6 +105,7 @@ def test_run_form_sets_the_reward_interval_and_eps_schedule_and_names_a_bad_one(
     bad = stack.http.post("/runs", data={**form, "eps_schedule.floor": "0.2"})
     assert bad.status_code == 422 and "must not exceed eps start" in bad.text
     assert 'name="eps_schedule.floor" value="0.2"' in bad.text  # the form keeps what was typed
+    assert "eps schedule: " in bad.text and "eps_schedule: " not in bad.text  # named as the form names it
     zero = stack.http.post("/runs", data={**form, "reward_interval": "0"})
     assert zero.status_code == 422 and 'data-field="reward_interval"' in zero.text
     assert stack.http.get("/api/runs").json() == before
