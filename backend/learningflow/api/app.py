@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from contextlib import asynccontextmanager
+
 from fastapi import Depends, FastAPI, Request
 from fastapi.exception_handlers import http_exception_handler
 from fastapi.exceptions import RequestValidationError
@@ -31,6 +33,7 @@ from learningflow.api.routes import (
 )
 from learningflow.api.routes import auth as auth_routes
 from learningflow.api.static_files import HashedStatic
+from learningflow.reward.check import dry_run_pool
 from learningflow.runs import WorkflowError
 from learningflow.schemas import Health, Scenarios
 from learningflow.settings import get_settings
@@ -38,9 +41,17 @@ from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
 
 
+@asynccontextmanager
+async def _warm_sandbox(_app: FastAPI):
+    """Start the warm dry-run children with the server: a reviewer's first edit check skips the cold start."""
+    dry_run_pool().fill()
+    yield
+
+
 def create_app() -> FastAPI:
     # Every route passes the role check of learningflow.auth.policy (public, viewer, reviewer or admin).
     app = FastAPI(
+        lifespan=_warm_sandbox,
         title="LearningFlow Studio",
         version=__version__,
         dependencies=[Depends(auth.authorize)],

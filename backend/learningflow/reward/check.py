@@ -18,6 +18,7 @@ from typing import Any
 import learningflow
 from learningflow.reward.errors import RewardCodeError, SandboxEnvironmentError
 from learningflow.reward.magnitude import SLOW_CALL_US, analyse
+from learningflow.reward.pool import WarmPool, pool_for
 from learningflow.reward.program import code_hash, compile_reward, explain_field_types
 from learningflow.reward.states import loiter_probes, recorded_states, terminal_probes
 from learningflow.sim.reward_state import RewardState
@@ -135,6 +136,11 @@ def _child_env() -> dict[str, str]:
     }
 
 
+def dry_run_pool() -> WarmPool:
+    """The warm children of this process (the web server and the workers fill it when they start)."""
+    return pool_for([sys.executable, "-s", "-m", "learningflow.reward.dryrun"], _child_env, str(_PACKAGE_ROOT))
+
+
 def _dry_run(code: str, states: Sequence[RewardState], limits: DryRunLimits) -> dict[str, Any]:
     request = {
         "code": code,
@@ -142,26 +148,19 @@ def _dry_run(code: str, states: Sequence[RewardState], limits: DryRunLimits) -> 
         "cpu_seconds": limits.cpu_seconds,
         "memory_mb": limits.memory_mb,
     }
-    command = [sys.executable, "-s", "-m", "learningflow.reward.dryrun"]
     timed_out = False
     try:
-        proc = subprocess.run(
-            command,
-            input=json.dumps(request),
-            capture_output=True,
-            text=True,
-            timeout=limits.wall_seconds,
-            env=_child_env(),
-            cwd=str(_PACKAGE_ROOT),
-        )
-        stdout, stderr, rc = proc.stdout, proc.stderr, proc.returncode
-    except subprocess.TimeoutExpired as exc:
-        timed_out = True
-        stdout = _text(exc.stdout)
-        stderr = _text(exc.stderr)
-        rc = None
+        proc = dry_run_pool().take()  # started ahead: past the interpreter start and imports, one use only
     except OSError as exc:
         raise SandboxEnvironmentError(f"could not start the dry-run process: {exc}") from exc
+    try:
+        stdout, stderr = proc.communicate(json.dumps(request), timeout=limits.wall_seconds)
+        rc = proc.returncode
+    except subprocess.TimeoutExpired:
+        timed_out = True
+        proc.kill()
+        stdout, stderr = proc.communicate()
+        rc = None
 
     lines = [ln for ln in stdout.splitlines() if ln.startswith("{")]
     ready = bool(lines) and lines[0] == '{"ready": true}'
@@ -193,9 +192,3 @@ def _death_reason(rc: int | None, timed_out: bool, stderr: str, limits: DryRunLi
         name = signal.Signals(-rc).name
         return f"reward code crashed the dry-run process ({name}); simplify the data it builds"
     return f"reward code ended the dry-run process (exit {rc}): {stderr.strip()[-400:]}"
-
-
-def _text(data: str | bytes | None) -> str:
-    if data is None:
-        return ""
-    return data.decode(errors="replace") if isinstance(data, bytes) else data
