@@ -17,7 +17,7 @@ KEYS = {
     "train": {"scaling_2v1", "ratio_vs_stock", "eval_episodes_s", "env_scaling_2v1"},
     "serve": {"sse_p99_ms", "ingest_episodes_per_s", "run_page_ms_200k"},
     "sim": {"ratio_mpc_overhead"},
-    "sandbox": set(),
+    "sandbox": {"edit_check_ms_p50", "approve_edit_ms_p50"},
     "page": {"run_page_ms_200k", "cold_run_page_ms", "cold_compare_page_ms", "run_page_bytes", "runs_list_ms_10k"},
     "experiment": {
         "experiment_runs_per_hour_1worker",

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from rich.table import Table
 
-from learningflow.cli import consoles
+from learningflow.cli import bench_review, consoles
 from learningflow.reward import check_reward, compile_reward
 from learningflow.reward.program import compile_reward as _compile  # for cache_clear
 from learningflow.reward.states import recorded_states
@@ -134,6 +134,7 @@ def run(json_output: bool) -> dict:
         "compile_cached_us": round(costs["compile_cached_us"], 3),
         "check_reward_s": round(dry_run_s, 3),
         "check_reward_ok": report.ok,
+        **bench_review.measure(),  # the reviewer's wait over HTTP: edit check and approval, warm and cold
     }
     for name, r in results.items():
         for key, value in r.items():
@@ -157,6 +158,10 @@ def run(json_output: bool) -> dict:
         f"{'met' if flat['within_target'] else 'NOT met'}; compile_reward cold "
         f"{flat['compile_cold_ms']:.2f} ms, cached {flat['compile_cached_us']:.2f} us; "
         f"check_reward (dry-run subprocess) {flat['check_reward_s']:.2f} s"
+    )
+    console.print(
+        f"over HTTP: edit check p50 {flat['edit_check_ms_p50']:.0f} ms warm, {flat['edit_check_cold_ms_p50']:.0f} ms "
+        f"cold ({flat['warm_speedup']:.2f}x); approve an edit p50 {flat['approve_edit_ms_p50']:.0f} ms"
     )
     if json_output:
         print(json.dumps(flat))
