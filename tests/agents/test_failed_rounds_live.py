@@ -29,7 +29,8 @@ def test_a_failed_round_is_approved_with_the_active_reward_only_when_asked(agent
     run, failed = _failed(agent_stack, run_id)
     plain = agent_stack.http.post(f"/api/proposals/{failed['id']}/approve", json={})
     assert plain.status_code == 422
-    assert "keep_active_reward: true" in plain.json()["detail"] and "reward_code" in plain.json()["detail"]
+    (error,) = plain.json()["detail"]  # shaped like FastAPI's 422s: the field, then what to do
+    assert error["loc"] == ["body", "reward_code"] and "keep_active_reward: true" in error["msg"]
 
     kept = agent_stack.http.post(f"/api/proposals/{failed['id']}/approve", json={"keep_active_reward": True})
     assert kept.status_code == 200, kept.text
@@ -67,7 +68,7 @@ def test_a_failed_round_takes_a_hand_written_reward_and_a_chosen_cell(agent_stac
     assert failed["curriculum_cell"] == "" and failed["reward_code"] == ""
     code = failed["base_reward_code"].replace("success = 10.0", "success = 12.0")
     no_cell = agent_stack.http.post(f"/api/proposals/{failed['id']}/approve", json={"reward_code": code})
-    assert no_cell.status_code == 422 and "curriculum_cell" in no_cell.json()["detail"]
+    assert no_cell.status_code == 422 and no_cell.json()["detail"][0]["loc"] == ["body", "curriculum_cell"]
     body = {"reward_code": code, "curriculum_cell": "low/normal"}
     assert agent_stack.http.post(f"/api/proposals/{failed['id']}/approve", json=body).status_code == 200
     (decision,) = agent_stack.run(run_id)["decisions"]

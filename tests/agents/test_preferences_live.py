@@ -66,7 +66,7 @@ def test_bad_preferences_are_422s_naming_the_field_and_store_nothing(agent_stack
     _settled(agent_stack, other_run)
     cases = [
         ({"better": a["id"], "worse": a["id"]}, None, "two different replays"),
-        ({"better": a["id"], "worse": 999_999}, None, "worse: replay 999999 does not exist"),
+        ({"better": a["id"], "worse": 999_999}, "worse", "replay 999999 does not exist"),
         ({"better": a["id"], "worse": b["id"], "tags": ["x" * 41]}, "tags", "at most 40 characters"),
     ]
     for body, field, words in cases:

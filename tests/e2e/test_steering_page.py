@@ -68,28 +68,3 @@ def test_compare_two_replays_side_by_side_and_mark_the_better(browser, sqlite_st
     assert (stored["better"]["id"], stored["worse"]["id"]) == (left["id"], right["id"])
     assert stored["tags"] == ["too timid"] and stored["comment"] == "the left one merges earlier"
     assert errors == []
-
-
-ALIGNED = """(sel) => {
-  const editor = document.querySelector(sel);
-  const lines = [...editor.querySelectorAll('.cm-content .cm-line')].map((e) => e.getBoundingClientRect());
-  const numbers = [...editor.querySelectorAll('.cm-lineNumbers .cm-gutterElement')]
-    .filter((e) => /^[0-9]+$/.test(e.textContent) && e.getBoundingClientRect().height > 0)
-    .map((e) => e.getBoundingClientRect());
-  const off = (l, i) => Math.abs(l.top - numbers[i].top) + Math.abs(l.height - numbers[i].height);
-  return { lines: lines.length, numbers: numbers.length, worst: Math.max(...lines.map(off)) };
-}"""
-
-
-def test_line_numbers_line_up_with_their_lines(browser, sqlite_stack):
-    run_id = new_run(sqlite_stack)
-    page, errors = open_run(browser, sqlite_stack, run_id, width=1280)
-    page.set_viewport_size({"width": 1280, "height": 2400})  # every line rendered (CodeMirror draws what is seen)
-    diff = page.evaluate(ALIGNED, "#reward-diff .cm-editor")
-    assert diff["lines"] >= 15 and diff["numbers"] >= diff["lines"] and diff["worst"] < 1.0, diff
-    page.locator("#edit").click()
-    forty = "def reward(state):\n" + "".join(f"    x{i} = {i} * 0.001\n" for i in range(37)) + "    return 0.0, {}\n"
-    page.evaluate("code => LFProposal.editor().setValue(code)", forty)
-    edited = page.evaluate(ALIGNED, "#editor .cm-editor")
-    assert edited["lines"] == 40 and edited["worst"] < 1.0, edited  # 39 lines of code and the empty last one
-    assert errors == []

@@ -166,13 +166,14 @@ def _candidate_policy(session, run, proposal_id: int, candidate: int | None) -> 
 
     proposal = runs.get_row(session, Proposal, proposal_id, "proposal")
     if proposal.run_id != run.id:
-        raise runs.Invalid(f"proposal_id: proposal {proposal_id} is of run {proposal.run_id}, not run {run.id}")
+        raise runs.Invalid(f"proposal {proposal_id} is of run {proposal.run_id}, not run {run.id}", "proposal_id")
     by_index = {c["index"]: c for c in proposal.candidates or []}
     kept = (by_index.get(candidate) or {}).get("evaluation", {}).get("checkpoint")
     if not kept or not Path(kept).exists():
         have = sorted(i for i, c in by_index.items() if c.get("evaluation", {}).get("checkpoint"))
         raise runs.Invalid(
-            f"candidate: proposal {proposal_id} has no kept short-evaluation policy for candidate {candidate} "
-            f"(candidates with one: {', '.join(map(str, have)) or 'none: only rounds that rank K > 1 keep them'})"
+            f"proposal {proposal_id} has no kept short-evaluation policy for candidate {candidate} "
+            f"(candidates with one: {', '.join(map(str, have)) or 'none: only rounds that rank K > 1 keep them'})",
+            "candidate",
         )
     return kept, proposal.stage_index, proposal.curriculum_cell

@@ -28,9 +28,18 @@ class Conflict(WorkflowError):
 
 
 class Invalid(WorkflowError):
-    """A well-formed body naming something unusable here (another run's episode, a missing reward): 422."""
+    """A well-formed body naming something unusable here (another run's episode, a missing reward): 422, shaped
+    like FastAPI's own validation errors (a list naming the field), as the API schema documents every 422."""
 
     status_code = 422
+
+    def __init__(self, message: str, field: str = ""):
+        super().__init__(f"{field}: {message}" if field else message)
+        self.message, self.field = message, field
+
+    def payload(self) -> dict:
+        loc = ["body", *self.field.split(".")] if self.field else ["body"]
+        return {"detail": [{"loc": loc, "msg": self.message, "type": "value_error"}]}
 
 
 class RejectedEdit(WorkflowError):

@@ -40,9 +40,9 @@ def _replay_of(session: Session, run_id: int, replay_id: int, field: str) -> Rep
     try:
         replay = get_row(session, Replay, replay_id, "replay")
     except WorkflowError:
-        raise Invalid(f"{field}: replay {replay_id} does not exist; record the episode first") from None
+        raise Invalid(f"replay {replay_id} does not exist; record the episode first", field) from None
     if replay.run_id != run_id:
-        raise Invalid(f"{field}: replay {replay_id} is an episode of run {replay.run_id}, not of run {run_id}")
+        raise Invalid(f"replay {replay_id} is an episode of run {replay.run_id}, not of run {run_id}", field)
     return replay
 
 

@@ -81,13 +81,15 @@ def _final_choice(proposal: Proposal, run: Run, choice: Approve, edited: bool) -
     else:
         raise Invalid(
             f"proposal {proposal.id} failed before it had a valid reward ({proposal.error or 'no reward'}); "
-            "approve it with your own reward_code, or with keep_active_reward: true to train on the active reward"
+            "approve it with your own reward_code, or with keep_active_reward: true to train on the active reward",
+            "reward_code",
         )
     cell = choice.curriculum_cell or proposal.curriculum_cell
     if not cell:
         raise Invalid(
             f"proposal {proposal.id} failed before it chose a curriculum cell; approve it with curriculum_cell "
-            f"(one of {', '.join(all_cell_keys())})"
+            f"(one of {', '.join(all_cell_keys())})",
+            "curriculum_cell",
         )
     return code, cell
 
@@ -172,8 +174,9 @@ def feedback_problem(run: Run, proposal: Proposal, feedback: Feedback) -> None:
     unknown = sorted(set(feedback.components) - set(known))
     if unknown:
         raise Invalid(
-            f"feedback.components: unknown component(s) {', '.join(map(repr, unknown))}; the rewards' "
-            f"components: {', '.join(known) or 'none found'}"
+            f"unknown component(s) {', '.join(map(repr, unknown))}; the rewards' "
+            f"components: {', '.join(known) or 'none found'}",
+            "feedback.components",
         )
 
 
