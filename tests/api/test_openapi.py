@@ -115,14 +115,17 @@ def test_every_json_route_documents_a_response_with_properties(app, spec):
     assert problems == []
 
 
+RESPONSE_MODULES = ("learningflow.schemas.responses", "learningflow.schemas.experiment_responses")
+
+
 def test_response_models_are_the_public_schemas(app):
     problems = []
     for method, path, route in json_routes(app):
         found = models_in(route.response_model)
         if not found or not all(issubclass(m, BaseModel) for m in found):
             problems.append(f"{method} {path}: response_model {route.response_model!r}")
-        elif any(m.__module__ != "learningflow.schemas.responses" for m in found):
-            problems.append(f"{method} {path}: {found} not from learningflow.schemas.responses")
+        elif any(m.__module__ not in RESPONSE_MODULES for m in found):
+            problems.append(f"{method} {path}: {found} not from {' or '.join(RESPONSE_MODULES)}")
         elif any(getattr(schemas, m.__name__, None) is not m for m in found):
             problems.append(f"{method} {path}: {found} not exported by learningflow.schemas")
     assert problems == []

@@ -4,6 +4,12 @@
 Below the runs, reports and api packages: it imports only rl, sim and the store's models."""
 
 from learningflow.schemas import requests
+from learningflow.schemas.experiment_responses import (
+    ExperimentControlResult,
+    ExperimentDetail,
+    ExperimentRunView,
+    ExperimentView,
+)
 from learningflow.schemas.requests import (
     PASSWORD_MAX_LENGTH,
     PASSWORD_MIN_LENGTH,
@@ -38,10 +44,6 @@ from learningflow.schemas.responses import (
     EpisodeView,
     EvaluationStarted,
     EvaluationView,
-    ExperimentControlResult,
-    ExperimentDetail,
-    ExperimentRunView,
-    ExperimentView,
     Health,
     IsoTime,
     Me,
