@@ -1,6 +1,6 @@
 """steering: a reviewer's curriculum choice, eps and structured feedback on each decision; preferences
 between recorded episodes, which may be played by a reward candidate's short-evaluation policy; a password
-reset by an admin that forces a change at the next login
+reset by an admin that forces a change at the next login; tags, notes and archiving of runs
 
 Revision ID: 0012_steering
 Revises: 0011_experiment
@@ -54,9 +54,17 @@ def upgrade() -> None:
     op.create_index("ix_preference_run_id", "preference", ["run_id"], unique=False)
     with op.batch_alter_table("app_user") as batch:
         batch.add_column(sa.Column("must_change_password", sa.Boolean(), nullable=False, server_default=sa.false()))
+    with op.batch_alter_table("run") as batch:
+        batch.add_column(sa.Column("tags", sa.JSON(), nullable=False, server_default="[]"))
+        batch.add_column(sa.Column("notes", sa.Text(), nullable=False, server_default=""))
+        batch.add_column(sa.Column("archived", sa.Boolean(), nullable=False, server_default=sa.false()))
 
 
 def downgrade() -> None:
+    with op.batch_alter_table("run") as batch:
+        batch.drop_column("archived")
+        batch.drop_column("notes")
+        batch.drop_column("tags")
     with op.batch_alter_table("app_user") as batch:
         batch.drop_column("must_change_password")
     op.drop_index("ix_preference_run_id", table_name="preference")

@@ -61,3 +61,41 @@ def test_search_filter_pages_and_delete(browser, sqlite_stack):
     assert refused.status_code == 409 and "stop it first" in refused.json()["detail"]
     assert stack.http.get(f"/api/runs/{living['id']}").status_code == 200
     assert errors == []
+
+
+def test_tags_notes_and_archive(browser, sqlite_stack):
+    stack = sqlite_stack
+    run = _run(stack, "zz-tags run", approval_mode="manual")
+    stack.wait_state(run["id"], "awaiting_review", timeout=120)
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    stack.login(page)
+    page.goto(f"{stack.base_url}/runs/{run['id']}")
+    page.locator("#run-notes summary").click()
+    page.fill("#annotate-tags", "baseline, dense traffic")
+    page.fill("#annotate-notes", "kept for the paper's table")
+    page.locator("#annotate-form button[type=submit]").click()
+    expect(page.locator("#annotate-status")).to_have_text("saved")
+    stored = stack.run(run["id"])
+    assert (stored["tags"], stored["notes"], stored["archived"]) == (
+        ["baseline", "dense traffic"],
+        "kept for the paper's table",
+        False,
+    )
+    page.goto(f"{stack.base_url}/?tag=dense+traffic")
+    expect(page.locator("#runs-table tbody tr")).to_have_count(1)
+    expect(page.locator(f"tr[data-run-id='{run['id']}'] .tag-badge")).to_have_text(["baseline", "dense traffic"])
+    assert [r["id"] for r in stack.http.get("/api/runs", params={"tag": "dense"}).json()] == []  # whole tags only
+
+    archived = stack.http.patch(f"/api/runs/{run['id']}", json={"archived": True}).json()
+    assert archived["archived"] and archived["tags"] == ["baseline", "dense traffic"]  # what was left out stays
+    assert run["id"] not in [r["id"] for r in stack.http.get("/api/runs").json()]  # hidden by default
+    assert run["id"] in [r["id"] for r in stack.http.get("/api/runs", params={"archived": True}).json()]
+    long_tag = stack.http.patch(f"/api/runs/{run['id']}", json={"tags": ["x" * 31]})
+    assert long_tag.status_code == 422 and long_tag.json()["detail"][0]["loc"][1] == "tags"
+    viewer = stack.client(*stack.add_user("tags-viewer", "viewer"))
+    assert viewer.patch(f"/api/runs/{run['id']}", json={"notes": "mine"}).status_code == 403
+    viewer.close()
+    assert stack.run(run["id"])["notes"] == "kept for the paper's table"
+    assert errors == []

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
-from sqlalchemy import func
+import json
+
+from sqlalchemy import String, cast, func
 from sqlmodel import Session, col, select
 
 from learningflow.schemas import RunQuery
@@ -24,6 +26,9 @@ def find_runs(session: Session, query: RunQuery) -> tuple[list[Run], int]:
     for field in ("state", "scenario", "method", "algorithm", "agent_team"):
         if value := getattr(query, field):
             where.append(getattr(Run, field) == value)
+    if query.tag.strip():  # the JSON list as text holds "tag" (quoted: a whole tag, not a part of one)
+        where.append(cast(Run.tags, String).contains(json.dumps(query.tag.strip())))
+    where.append(col(Run.archived).is_(query.archived))
     total = session.exec(select(func.count()).select_from(Run).where(*where)).one()
     rows = select(Run).where(*where).order_by(*ORDER[query.sort])
     if query.page is not None:

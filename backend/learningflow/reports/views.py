@@ -31,6 +31,9 @@ def run_view(run: Run) -> dict:
         "active_cell": run.active_cell,
         "timesteps_done": run.timesteps_done,
         "seed": run.seed,
+        "tags": list(run.tags or []),
+        "notes": run.notes,
+        "archived": run.archived,
         "created_at": run.created_at.isoformat(),
         **progress(run),
     }

@@ -259,6 +259,16 @@ class UserUpdate(RequestBody):
     must_change_password: bool | None = None
 
 
+class RunAnnotate(RequestBody):
+    """A person's labels on a run: tags, free-text notes, archived (hidden from the list); what is left out stays."""
+
+    tags: list[Annotated[str, StringConstraints(strip_whitespace=True, min_length=1, max_length=30)]] | None = Field(
+        default=None, max_length=20
+    )
+    notes: str | None = Field(default=None, max_length=10_000)
+    archived: bool | None = None
+
+
 RUN_SORTS = ("newest", "oldest", "name", "state")
 
 
@@ -272,6 +282,8 @@ class RunQuery(RequestBody):
     method: str = Field(default="", max_length=50)
     algorithm: str = Field(default="", max_length=10)
     agent_team: str = Field(default="", max_length=20)
+    tag: str = Field(default="", max_length=30, description="runs carrying this tag")
+    archived: bool = Field(default=False, description="list the archived runs instead of the others")
     sort: Literal["newest", "oldest", "name", "state"] = "newest"
     page: int | None = Field(default=None, ge=1, le=1_000_000)
     per_page: int = Field(default=50, ge=1, le=500)

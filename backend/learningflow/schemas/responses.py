@@ -61,6 +61,9 @@ class RunView(BaseModel):
     active_cell: str
     timesteps_done: int
     seed: int
+    tags: list[str] = Field(description="a person's labels")
+    notes: str
+    archived: bool = Field(description="hidden from the runs list unless asked for (archived=true)")
     created_at: IsoTime
     episodes_done: int
     total_episodes: int

@@ -106,6 +106,9 @@ class Run(SQLModel, table=True):
     eps_schedule: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))  # rl.settings.EpsSchedule
     created_at: datetime = Field(default_factory=utcnow)
     updated_at: datetime = Field(default_factory=utcnow)
+    tags: list = Field(default_factory=list, sa_column=Column(JSON, nullable=False, default=list))  # a person's labels
+    notes: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))  # free text about the run
+    archived: bool = False  # hidden from the runs list unless asked for
 
 
 class Stage(SQLModel, table=True):

@@ -118,6 +118,14 @@
     }
   }
 
+  $("annotate-form").addEventListener("submit", async (ev) => { // tags, notes, archived: PATCH /api/runs/N
+    ev.preventDefault();
+    const tags = $("annotate-tags").value.split(",").map((t) => t.trim()).filter(Boolean);
+    const body = { tags, notes: $("annotate-notes").value, archived: $("annotate-archived").checked };
+    const res = await window.LFApi.json("PATCH", `/api/runs/${runId}`, body, "nothing was saved");
+    $("annotate-status").textContent = res.ok ? "saved" : window.LFApi.describe(res);
+  });
+
   // The replay panel refreshes the preference list after a choice (an ended run has no event stream).
   window.LFRunPage = Object.freeze({ refresh: refreshAudit });
 

@@ -18,7 +18,16 @@ from learningflow.reports.views import (
     proposal_view,
     run_view,
 )
-from learningflow.schemas import EpisodeView, ProposalView, RunCreate, RunDeleted, RunDetail, RunQuery, RunView
+from learningflow.schemas import (
+    EpisodeView,
+    ProposalView,
+    RunAnnotate,
+    RunCreate,
+    RunDeleted,
+    RunDetail,
+    RunQuery,
+    RunView,
+)
 from learningflow.store.models import Episode, Proposal
 
 router = APIRouter(prefix="/api/runs", tags=["runs"])
@@ -30,6 +39,18 @@ def list_runs(session: SessionDep, response: Response, query: Annotated[RunQuery
     found, total = find_runs(session, query)
     response.headers["X-Total-Count"] = str(total)
     return [run_view(r) for r in found]
+
+
+@router.patch("/{run_id}", response_model=RunView)
+def annotate_run(run_id: int, body: RunAnnotate, session: SessionDep) -> dict:
+    """Set a run's tags, notes or archived flag (what the body leaves out stays)."""
+    run = runs.get_run(session, run_id)
+    for field, value in body.model_dump(exclude_none=True).items():
+        setattr(run, field, value)
+    session.add(run)
+    session.commit()
+    session.refresh(run)
+    return run_view(run)
 
 
 @router.delete("/{run_id}", response_model=RunDeleted)
