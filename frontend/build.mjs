@@ -2,7 +2,7 @@
 // basic bundle next to it.
 // Run with `npm run build` after `npm ci` (see package.json). No network access needed.
 import { build } from "esbuild";
-import { copyFileSync, mkdirSync, statSync } from "node:fs";
+import { mkdirSync, readFileSync, statSync, writeFileSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
@@ -30,7 +30,18 @@ await build({
 const bytes = statSync(outfile).size;
 console.log(`built ${outfile} (${(bytes / 1024).toFixed(1)} KiB)`);
 
-// plotly's basic bundle (scatter, bar, pie: all the pages draw), 1.2 MB instead of the full 4.8 MB
+// plotly's basic bundle (scatter, bar, pie: all the pages draw), 1.2 MB instead of the full 4.8 MB. Its defaults
+// name plotly's CDN (map topojson, which no basic trace fetches) and its cloud (the button is switched off): both
+// are pointed at this server, so nothing a page loads can reach the internet, whatever a chart's config says.
+const OFFLINE = [
+  ["https://cdn.plot.ly/un/", "/static/build/no-topojson/"],
+  ["https://cloud.plotly.com/newchart", "/static/build/no-cloud"],
+];
 const plotly = join(outdir, "plotly-basic.min.js");
-copyFileSync(join(here, "node_modules", "plotly.js-basic-dist-min", "plotly-basic.min.js"), plotly);
+let source = readFileSync(join(here, "node_modules", "plotly.js-basic-dist-min", "plotly-basic.min.js"), "utf8");
+for (const [from, to] of OFFLINE) {
+  if (!source.includes(from)) throw new Error(`plotly bundle no longer names ${from}: review OFFLINE in build.mjs`);
+  source = source.split(from).join(to);
+}
+writeFileSync(plotly, source);
 console.log(`copied ${plotly} (${(statSync(plotly).size / 1024).toFixed(1)} KiB)`);

@@ -163,7 +163,7 @@ def test_route_files_define_no_payload_models():
 
 
 def test_request_models_reject_unknown_keys():
-    assert all(m.model_config.get("extra") == "forbid" for m in (*schemas.REQUEST_MODELS, *schemas.requests.PARTS))
+    assert all(m.model_config.get("extra") == "forbid" for m in (*schemas.REQUEST_MODELS, *schemas.PARTS))
 
 
 def test_password_limits_match_the_account_rules():

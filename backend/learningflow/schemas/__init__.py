@@ -3,7 +3,7 @@
 
 Below the runs, reports and api packages: it imports only rl, sim and the store's models."""
 
-from learningflow.schemas import requests
+from learningflow.schemas import requests, review_requests
 from learningflow.schemas.experiment_responses import (
     ExperimentControlResult,
     ExperimentDetail,
@@ -13,16 +13,11 @@ from learningflow.schemas.experiment_responses import (
 from learningflow.schemas.requests import (
     PASSWORD_MAX_LENGTH,
     PASSWORD_MIN_LENGTH,
-    Approve,
     CodeCheck,
     EvaluationRequest,
     ExperimentAction,
     ExperimentCreate,
-    Feedback,
     PasswordChange,
-    PreferenceCreate,
-    Reject,
-    Replan,
     ReplayCreate,
     RunAction,
     RunAnnotate,
@@ -68,8 +63,10 @@ from learningflow.schemas.responses import (
     TokenView,
     UserView,
 )
+from learningflow.schemas.review_requests import Approve, Feedback, PreferenceCreate, Reject, Replan
 
-REQUEST_MODELS = requests.REQUEST_MODELS
+REQUEST_MODELS = requests.REQUEST_MODELS + review_requests.REQUEST_MODELS
+PARTS = requests.PARTS + review_requests.PARTS  # request models that are no route's body
 
 __all__ = [
     "ExperimentAction",
@@ -80,6 +77,7 @@ __all__ = [
     "ExperimentView",
     "PASSWORD_MAX_LENGTH",
     "PASSWORD_MIN_LENGTH",
+    "PARTS",
     "REQUEST_MODELS",
     "AgentCallDetail",
     "AgentCallSummary",

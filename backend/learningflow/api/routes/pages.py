@@ -36,7 +36,7 @@ from learningflow.rl.presets import PRESETS
 from learningflow.rl.settings import ALGORITHMS
 from learningflow.runs import WorkflowError, create_run, get_row, get_run
 from learningflow.schemas import RunCreate, RunQuery
-from learningflow.schemas.requests import PREFERENCE_TAGS
+from learningflow.schemas.review_requests import PREFERENCE_TAGS
 from learningflow.sim.curriculum import all_cell_keys
 from learningflow.sim.scenarios import SCENARIOS
 from learningflow.store.models import Proposal, Replay, RunEvent, RunState
