@@ -63,6 +63,15 @@ def _ours(scenario: str, **config) -> gym.Env:
     return env
 
 
+def _legacy(scenario: str, **config) -> gym.Env:
+    """The scenario with the traffic stepping main had before issue 15 (bench only)."""
+    from learningflow.cli.bench_sim_legacy import LEGACY_ENVS
+
+    env = LEGACY_ENVS[scenario](config=config or None, cell=HIGH)
+    env.reset(seed=1000)
+    return env
+
+
 def _stock(env_id: str) -> gym.Env:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -126,6 +135,7 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
     """Build every subject, then time them round-robin so machine load hits all alike."""
     subjects = [
         Subject("merging_mpc", _ours("merging"), _multi),
+        Subject("merging_mpc_legacy", _legacy("merging"), _multi),
         Subject("merging_highway", _ours("merging", low_level="highway"), _multi),
         Subject("overtaking_mpc", _ours("overtaking"), _multi),
         Subject("overtaking_highway", _ours("overtaking", low_level="highway"), _multi),
@@ -164,6 +174,10 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
             out[f"ratio_mpc_overhead_merging{suffix}"], out[f"ratio_mpc_overhead_overtaking{suffix}"]
         )
         out[f"ratio_vs_stock_merge{suffix}"] = round(rate(by["merging_mpc"]) / rate(by["stock_merge"]), 3)
+        # Today's traffic stepping against main's before issue 15, same scenario, cell and MPC.
+        out[f"ratio_vs_current_merging_high{suffix}"] = round(
+            rate(by["merging_mpc"]) / rate(by["merging_mpc_legacy"]), 3
+        )
     for solver, names in (("sqp", ("merging_mpc", "overtaking_mpc")), ("ipopt", ("merging_ipopt", "overtaking_ipopt"))):
         st = _merge_stats([by[n].env.controller.stats for n in names])
         for k, v in st.summary_ms().items():

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 from highway_env.envs.common.abstract import AbstractEnv
+from highway_env.road.road import Road
 from highway_env.vehicle.behavior import IDMVehicle
 
 from learningflow.sim.curriculum import VEHICLE_COUNTS, CurriculumCell
@@ -20,6 +21,7 @@ from learningflow.sim.envs.action import LANE_CHANGES, PaperAction
 from learningflow.sim.envs.config import ScenarioConfig, mpc_config_for, validate_config
 from learningflow.sim.envs.ego import EgoVehicle
 from learningflow.sim.envs.fastidm import FastIDMVehicle
+from learningflow.sim.envs.fastroad import FastRoad
 from learningflow.sim.envs.observation import PaperObservation
 from learningflow.sim.envs.path import LanePath
 from learningflow.sim.mpc.controller import MPCController
@@ -84,6 +86,11 @@ class LearningFlowEnv(AbstractEnv):
     def traffic_class(self) -> type:
         """IDM class of the surrounding vehicles: the fast twin unless fast_road is off."""
         return FastIDMVehicle if self.cfg.fast_road else IDMVehicle
+
+    @property
+    def road_class(self) -> type:
+        """Road class: the batched twin unless fast_road is off."""
+        return FastRoad if self.cfg.fast_road else Road
 
     @property
     def vehicle_count(self) -> int:

@@ -1,11 +1,14 @@
 """Faster highway-env `Road`/`RoadNetwork` with results identical to the stock classes.
 
-highway-env spends its time in `get_closest_lane_index` (every vehicle, every sub-step, every
-lane), `neighbour_vehicles` (several calls per IDM vehicle per sub-step, each over all
-vehicles) and the pairwise collision checks. Each override here first prunes with a vectorized
-numpy bound (with a safety margin far above its rounding error), then runs the stock scalar code
-on the survivors in the stock order, so every decision, tie-break included, is the same.
-tests/sim/test_fastroad.py compares whole trajectories against the stock classes.
+highway-env spends its time in per-vehicle Python: the bicycle-model step and
+`get_closest_lane_index` (every vehicle, every sub-step, every lane), `neighbour_vehicles`
+(several calls per IDM vehicle per sub-step, each over all vehicles) and the pairwise collision
+checks. `FastRoad.step` integrates every vehicle at once with numpy (the stock expressions, row
+by row), finds all closest lanes in one vectorized bound pass, and prunes collision pairs; its
+`act` shares one `Frame` (lane coordinates, directions) among all vehicles of a sub-step. Every
+bound carries a safety margin far above its rounding error and the stock scalar code decides
+whenever more than one candidate survives, so every decision, tie-break included, is the same.
+tests/sim/test_traffic_equivalence.py compares whole trajectories against the stock classes.
 """
 
 from __future__ import annotations
@@ -15,7 +18,11 @@ import math
 import numpy as np
 from highway_env.road.lane import AbstractLane, SineLane, StraightLane
 from highway_env.road.road import Road, RoadNetwork
-from highway_env.vehicle.objects import Landmark
+from highway_env.vehicle.behavior import IDMVehicle
+from highway_env.vehicle.kinematics import Vehicle
+
+from learningflow.sim.envs.fastidm import FastIDMVehicle, batch_act
+from learningflow.sim.envs.frame import Frame, LaneTable
 
 MARGIN = 1e-6  # m (or rad): pruning slack, >> float rounding of the vectorized bounds
 
@@ -63,6 +70,8 @@ class FastRoadNetwork(RoadNetwork):
                 else:
                     other.append(k)
             self._table = table = (lanes, bounds, other)
+            # The same numbers as columns, for the batched lookup of all vehicles at once.
+            self._columns = np.array([b[1:] for b in bounds], dtype=float).reshape(-1, 10).T if bounds else None
         return table
 
     def get_closest_lane_index(self, position: np.ndarray, heading: float | None = None):
@@ -95,98 +104,192 @@ class FastRoadNetwork(RoadNetwork):
         return lanes[candidates[int(np.argmin(distances))]][0]
 
 
+
+    def lane_table(self) -> LaneTable:
+        """Lane columns for the frames' batched lane coordinates (rebuilt when lanes change)."""
+        lanes, _, _ = self._lane_table()
+        table = getattr(self, "_frame_table", None)
+        if table is None or getattr(self, "_frame_table_of", None) is not lanes:
+            table = self._frame_table = LaneTable([lane for _, lane in lanes])
+            self._frame_table_of = lanes
+        return table
+
+    def closest_lane_indices(self, pos: np.ndarray, heading: np.ndarray) -> list:
+        """`get_closest_lane_index` of every row of `pos` (m, 2) with `heading` (m,), batched.
+
+        The distance bounds of the scalar version for all vehicles x lanes in one numpy pass;
+        a vehicle with a single surviving lane gets it directly, others go through the scalar
+        stock evaluation of their survivors.
+        """
+        lanes, bounds, other = self._lane_table()
+        if other or not bounds:
+            return [self.get_closest_lane_index(p, h) for p, h in zip(pos, heading, strict=True)]
+        sx, sy, d0, d1, l0, l1, length, lane_heading, amp, is_exact = self._columns
+        is_exact = is_exact.astype(bool)
+        dx, dy = pos[:, :1] - sx, pos[:, 1:] - sy
+        s, r = dx * d0 + dy * d1, dx * l0 + dy * l1
+        dist = np.maximum(np.abs(r) - amp, 0.0) + np.maximum(s - length, 0.0) + np.maximum(-s, 0.0)
+        angle = np.abs((heading[:, None] - lane_heading + math.pi) % (2 * math.pi) - math.pi)
+        dist = dist + np.where(is_exact, angle, 0.0)
+        best = np.where(is_exact, dist, math.inf).min(axis=1)
+        candidates = dist <= best[:, None] + MARGIN
+        counts, first = candidates.sum(axis=1).tolist(), candidates.argmax(axis=1).tolist()
+        out = []
+        for i, (count, k) in enumerate(zip(counts, first, strict=True)):
+            if count == 1:
+                out.append(lanes[k][0])
+            else:  # several lanes within the margin: the stock distances decide, stock order
+                ks = np.flatnonzero(candidates[i]).tolist()
+                d = [lanes[k][1].distance_with_heading(pos[i], heading[i]) for k in ks]
+                out.append(lanes[ks[int(np.argmin(d))]][0])
+        return out
+
+
+BATCH_STEPS = (Vehicle.step, IDMVehicle.step)  # step() bodies FastRoad.step reproduces in bulk
+
+
 class FastRoad(Road):
-    """`neighbour_vehicles` and collision checks pruned by vectorized bounds (same results)."""
+    """Batched vehicle stepping, one shared `Frame` per sub-step, pruned collision pairs."""
 
     def __init__(self, *args, **kwargs) -> None:
         super().__init__(*args, **kwargs)
         if not isinstance(self.network, FastRoadNetwork) and self.network is not None:
             self.network = FastRoadNetwork.from_network(self.network)
-        self._snapshot = None
+        self._frame: Frame | None = None
 
-    # Positions change only in step(); act() and step() bracket the cached snapshot.
+    @property
+    def frame(self) -> Frame:
+        """This sub-step's snapshot; positions change only in step(), which drops it."""
+        frame = self._frame
+        if frame is None or not frame.fresh_for(self):
+            frame = self._frame = Frame(self)
+        return frame
+
     def act(self) -> None:
-        self._snapshot = None
-        super().act()
+        """Stock order of the vehicles' decisions; the IDM vehicles' controls then in one batch.
+
+        Only lane decisions read other vehicles' decisions (their lane targets), so they run in
+        the stock order first; steering and acceleration read positions alone.
+        """
+        self._frame = None  # anything may have moved since the last sub-step (resets, tests)
+        batch = []
+        for vehicle in self.vehicles:
+            if type(vehicle).act is FastIDMVehicle.act and not vehicle.crashed:
+                vehicle.decide_lane()
+                batch.append(vehicle)
+            else:
+                vehicle.act()
+        if batch:
+            batch_act(batch, self.frame)
 
     def step(self, dt: float) -> None:
-        for vehicle in self.vehicles:
-            vehicle.step(dt)
-        self._snapshot = None
-        vehicles, objects = self.vehicles, self.objects
-        n = len(vehicles)
-        if n == 0:
+        self._frame = None
+        vehicles = self.vehicles
+        if not vehicles:
             return
-        pos = np.array([v.position for v in vehicles])
-        half_diag = np.array([v.diagonal for v in vehicles]) / 2
-        reach = np.array([v.speed for v in vehicles]) * dt
-        dist = np.hypot(pos[:, None, 0] - pos[None, :, 0], pos[:, None, 1] - pos[None, :, 1])
+        batch = [v for v in vehicles if type(v).step in BATCH_STEPS] if not self.record_history else []
+        for v in vehicles:
+            if type(v).step not in BATCH_STEPS or self.record_history:
+                v.step(dt)  # a vehicle with its own dynamics: its own step, as stock
+        if batch:
+            self._step_batch(batch, dt)
+        self._collide(dt)
+
+    def _step_batch(self, batch: list, dt: float) -> None:
+        """`Vehicle.step` (and IDM's timer) of every vehicle in `batch`, as numpy rows."""
+        for v in batch:
+            if type(v).step is IDMVehicle.step:
+                v.timer += dt
+            v.clip_actions()
+        steering = np.array([v.action["steering"] for v in batch])
+        acceleration = np.array([v.action["acceleration"] for v in batch])
+        speed = np.array([v.speed for v in batch], dtype=float)
+        heading = np.array([v.heading for v in batch], dtype=float)
+        half_length = np.array([v.LENGTH / 2 for v in batch], dtype=float)
+        pos = np.array([v.position for v in batch], dtype=float)
+        # Kinematic bicycle model, the stock expressions with the same operation order:
+        # slip angle beta = atan(tan(delta) / 2) at the centre of gravity,
+        beta = np.arctan(1 / 2 * np.tan(steering))
+        # position += v (cos(psi + beta), sin(psi + beta)) dt,
+        course = heading + beta
+        pos += speed[:, None] * np.stack([np.cos(course), np.sin(course)], axis=1) * dt
+        # heading rate v sin(beta) / (l / 2), speed rate = the acceleration command.
+        new_heading = (heading + speed * np.sin(beta) / half_length * dt).tolist()
+        new_speed = (speed + acceleration * dt).tolist()
+        for i, v in enumerate(batch):
+            if v.impact is not None:  # a collision's push-out of the last sub-step
+                pos[i] += v.impact
+                v.crashed = True
+                v.impact = None
+            v.position[:] = pos[i]
+            v.heading, v.speed = new_heading[i], new_speed[i]
+        # on_state_update(): every vehicle's closest lane, one batched lookup.
+        for v, lane_index in zip(batch, self.network.closest_lane_indices(pos, np.array(new_heading)), strict=True):
+            v.lane_index = lane_index
+            v.lane = self.network.get_lane(lane_index)
+
+    def _collide(self, dt: float) -> None:
+        """Stock pairwise `handle_collisions`, skipping the pairs it would leave untouched.
+
+        A pair is skipped when the stock sphere test rejects it, or when the lateral axis of
+        the first one's rectangle separates the two rectangles, swept by one sub-step's motion
+        too: then the stock separating-axis test finds neither an intersection nor a coming
+        one and changes nothing. Both tests keep a margin far above their rounding error.
+        """
+        vehicles, objects = self.vehicles, self.objects
+        everyone = vehicles + objects
+        n = len(vehicles)
+        pos = np.array([v.position for v in everyone])
+        heading = np.array([float(v.heading) for v in everyone])
+        speed = np.array([float(v.speed) for v in everyone])
+        half_diag = np.array([v.diagonal for v in everyone]) / 2
+        reach = half_diag[:n] + speed[:n] * dt + MARGIN
         # Stock early exit: |p_j - p_i| > (diag_i + diag_j) / 2 + speed_i dt -> no effect.
-        close = dist <= half_diag[:, None] + half_diag[None, :] + reach[:, None] + MARGIN
-        if objects:
-            opos = np.array([o.position for o in objects])
-            odiag = np.array([o.diagonal for o in objects]) / 2
-            odist = np.hypot(pos[:, None, 0] - opos[None, :, 0], pos[:, None, 1] - opos[None, :, 1])
-            oclose = odist <= half_diag[:, None] + odiag[None, :] + reach[:, None] + MARGIN
-        for i in range(n):
-            vehicle = vehicles[i]
-            for j in np.flatnonzero(close[i, i + 1 :]) + i + 1:  # stock order over j > i
-                vehicle.handle_collisions(vehicles[j], dt)
-            if objects:
-                for j in np.flatnonzero(oclose[i]):
-                    vehicle.handle_collisions(objects[j], dt)
-
-    def _others(self):
-        """All vehicles and objects with their positions, cached until the next act/step."""
-        everyone = self.vehicles + self.objects
-        snap = self._snapshot
-        if snap is None or len(snap[0]) != len(everyone):
-            pos = np.array([v.position for v in everyone]).reshape(-1, 2)
-            snap = self._snapshot = (everyone, pos, {})
-        return snap
-
-    def _lane_candidates(self, lane_index, lane: AbstractLane) -> np.ndarray:
-        """Indices of the vehicles/objects that may satisfy lane.on_lane(margin=1)."""
-        everyone, pos, cache = self._others()
-        found = cache.get(lane_index)
-        if found is None:
-            if type(lane) is StraightLane:
-                d = pos - lane.start
-                s = d[:, 0] * lane.direction[0] + d[:, 1] * lane.direction[1]
-                r = d[:, 0] * lane.direction_lateral[0] + d[:, 1] * lane.direction_lateral[1]
-                ok = (
-                    (np.abs(r) <= lane.width / 2 + 1 + MARGIN)
-                    & (s >= -lane.VEHICLE_LENGTH - MARGIN)
-                    & (s < lane.length + lane.VEHICLE_LENGTH + MARGIN)
-                )
-                found = np.flatnonzero(ok)
-            else:
-                found = np.arange(len(everyone))
-            cache[lane_index] = found
-        return found
+        dist = np.hypot(pos[:n, None, 0] - pos[None, :, 0], pos[:n, None, 1] - pos[None, :, 1])
+        ii, jj = np.nonzero(dist <= reach[:, None] + half_diag)
+        keep = jj > ii  # vehicles: each pair once (j > i); objects: every one (their index >= n)
+        ii, jj = ii[keep], jj[keep]
+        if ii.size:
+            # Lateral axis of rectangle i: its own half-width on it; rectangle j spans
+            # (L_j |sin(psi_j - psi_i)| + W_j |cos(psi_j - psi_i)|) / 2 around its centre.
+            length = np.array([v.LENGTH for v in everyone])
+            width = np.array([v.WIDTH for v in everyone])
+            normal = np.stack([-np.sin(heading[ii]), np.cos(heading[ii])], axis=1)
+            rel = heading[jj] - heading[ii]
+            gap = np.abs(np.vecdot(pos[jj] - pos[ii], normal)) - width[ii] / 2
+            gap -= (length[jj] * np.abs(np.sin(rel)) + width[jj] * np.abs(np.cos(rel))) / 2
+            velocity = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
+            sweep = np.abs(np.vecdot((velocity[ii] - velocity[jj]) * dt, normal))
+            must = gap - sweep <= MARGIN
+            ii, jj = ii[must], jj[must]
+        for i, j in zip(ii.tolist(), jj.tolist(), strict=True):  # stock order: i, then j
+            vehicles[i].handle_collisions(everyone[j], dt)
 
     def neighbour_vehicles(self, vehicle, lane_index=None):
+        """Stock loop over the entities on the lane (from the frame), same tie-breaks."""
         if self.neighbour_vehicles_connected_lanes:
             return super().neighbour_vehicles(vehicle, lane_index)
         lane_index = lane_index or vehicle.lane_index
         if not lane_index:
             return None, None
+        frame = self.frame
         lane = self.network.get_lane(lane_index)
-        s = lane.local_coordinates(vehicle.position)[0]
+        coords = frame.coords(lane)
+        me = frame.index.get(id(vehicle))
+        s = coords.s[me] if me is not None else lane.local_coordinates(vehicle.position)[0]
         s_front = s_rear = None
-        v_front = v_rear = None
-        everyone = self._others()[0]
-        for k in self._lane_candidates(lane_index, lane):  # stock loop on the survivors
-            v = everyone[k]
-            if v is vehicle or isinstance(v, Landmark):
+        k_front = k_rear = None
+        s_all = coords.s
+        for k in coords.members:
+            if k == me:
                 continue
-            s_v, lat_v = lane.local_coordinates(v.position)
-            if not lane.on_lane(v.position, s_v, lat_v, margin=1):
-                continue
+            s_v = s_all[k]
             if s <= s_v and (s_front is None or s_v <= s_front):
-                s_front = s_v
-                v_front = v
+                s_front, k_front = s_v, k
             if s_v < s and (s_rear is None or s_v > s_rear):
-                s_rear = s_v
-                v_rear = v
-        return v_front, v_rear
+                s_rear, k_rear = s_v, k
+        entities = frame.entities
+        return (
+            entities[k_front] if k_front is not None else None,
+            entities[k_rear] if k_rear is not None else None,
+        )

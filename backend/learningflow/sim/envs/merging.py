@@ -10,7 +10,6 @@ from highway_env.envs.merge_env import MergeEnv
 
 from learningflow.sim.envs.base import LearningFlowEnv
 from learningflow.sim.envs.ego import EgoVehicle
-from learningflow.sim.envs.fastroad import FastRoad
 from learningflow.sim.envs.path import LanePath
 from learningflow.sim.envs.traffic import sample_positions, spawn, style_for
 
@@ -35,9 +34,9 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
 
     def _make_road(self) -> None:
         MergeEnv._make_road(self)
-        if self.cfg.fast_road:  # same network and obstacle, pruned queries
+        if self.road_class is not type(self.road):  # same network and obstacle, faster road
             stock = self.road
-            self.road = FastRoad(
+            self.road = self.road_class(
                 network=stock.network,
                 road_objects=stock.objects,
                 np_random=stock.np_random,

@@ -6,11 +6,10 @@ ego, the first one in the ego lane. Success = reaching the end of the road secti
 
 from __future__ import annotations
 
-from highway_env.road.road import Road, RoadNetwork
+from highway_env.road.road import RoadNetwork
 
 from learningflow.sim.envs.base import LearningFlowEnv
 from learningflow.sim.envs.ego import EgoVehicle
-from learningflow.sim.envs.fastroad import FastRoad
 from learningflow.sim.envs.path import LanePath
 from learningflow.sim.envs.traffic import sample_positions, spawn, style_for
 
@@ -32,8 +31,8 @@ class OvertakingEnv(LearningFlowEnv):
 
     def _make_road(self) -> None:
         net = RoadNetwork.straight_road_network(self.LANES, length=self.ROAD_LENGTH, speed_limit=self.cfg.speed_limit)
-        road_cls = FastRoad if self.cfg.fast_road else Road
-        self.road = road_cls(network=net, np_random=self.np_random, record_history=self.config["show_trajectories"])
+        history = self.config["show_trajectories"]
+        self.road = self.road_class(network=net, np_random=self.np_random, record_history=history)
         self.paths = {i: LanePath([net.get_lane(("0", "1", i))], [("0", "1", i)]) for i in range(self.LANES)}
         y = float(self.paths[self.EGO_LANE].position(self.GOAL_X, 0.0)[1])
         self.destination = (self.GOAL_X, y, 0.0)
