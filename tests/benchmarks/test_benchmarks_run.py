@@ -14,9 +14,17 @@ import sys
 import pytest
 
 KEYS = {
-    "train": {"scaling_2v1", "ratio_vs_stock", "eval_episodes_s", "env_scaling_2v1"},
+    "train": {
+        "scaling_2v1",
+        "ratio_vs_stock",
+        "eval_episodes_s",
+        "env_scaling_2v1",
+        "ppo_merging_high_1env_steps_s",
+        "ratio_ppo_merging_vs_legacy",
+        "ratio_eval_vs_legacy",
+    },
     "serve": {"sse_p99_ms", "ingest_episodes_per_s", "run_page_ms_200k"},
-    "sim": {"ratio_mpc_overhead"},
+    "sim": {"ratio_mpc_overhead", "ratio_vs_stock_merge", "ratio_vs_current_merging_high", "mpc_sqp_mean_ms"},
     "sandbox": {"edit_check_ms_p50", "approve_edit_ms_p50"},
     "page": {"run_page_ms_200k", "cold_run_page_ms", "cold_compare_page_ms", "run_page_bytes", "runs_list_ms_10k"},
     "experiment": {

@@ -7,6 +7,10 @@ neighbour search and collisions, scalar clipping), results identical to the stoc
 
 from __future__ import annotations
 
+from collections.abc import Iterator
+from contextlib import contextmanager
+
+import gymnasium as gym
 import numpy as np
 from highway_env import utils
 from highway_env.road.lane import AbstractLane, StraightLane
@@ -15,6 +19,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 from highway_env.vehicle.objects import Landmark
 
+from learningflow.sim.envs import ENV_IDS
 from learningflow.sim.envs.fastroad import MARGIN, FastRoadNetwork
 from learningflow.sim.envs.merging import MergingEnv
 from learningflow.sim.envs.overtaking import OvertakingEnv
@@ -194,3 +199,21 @@ class LegacyOvertakingEnv(OvertakingEnv):
 
 
 LEGACY_ENVS = {"merging": LegacyMergingEnv, "overtaking": LegacyOvertakingEnv}
+
+
+@contextmanager
+def legacy_envs() -> Iterator[None]:
+    """While inside, `gym.make` of a scenario id builds it with the old stepping (this process only).
+
+    An env built inside keeps the old stepping after the block; `bench train` builds its in-process
+    legacy vec env and evaluation envs inside one.
+    """
+    saved = {}
+    for scenario, cls in LEGACY_ENVS.items():
+        spec = gym.registry[ENV_IDS[scenario]]
+        saved[scenario], spec.entry_point = spec.entry_point, cls
+    try:
+        yield
+    finally:
+        for scenario, entry_point in saved.items():
+            gym.registry[ENV_IDS[scenario]].entry_point = entry_point

@@ -1,5 +1,6 @@
 """`learningflow bench train`: PPO timesteps/s on overtaking (high density) with 1 and 2 env processes,
-SB3 PPO on stock highway-fast-v0 with the same settings, and evaluation episodes/s.
+SB3 PPO on stock highway-fast-v0 with the same settings, PPO on merging (high density) with today's traffic
+stepping and with main's before issue 15 (`bench_sim_legacy`), and evaluation episodes/s (also both ways).
 
 Run: `learningflow bench train [--json]` or `python -m learningflow.cli.bench_train [--json]`.
 Setup (env start, model build, a warm-up rollout) is not timed. The three setups take turns, ROUNDS times,
@@ -17,6 +18,7 @@ import os
 import sys
 import tempfile
 import time
+from contextlib import nullcontext
 from pathlib import Path
 from statistics import median
 
@@ -25,7 +27,7 @@ import numpy as np
 from learningflow.rl.algorithms import build_model
 from learningflow.rl.checkpoint import TrainState, save_checkpoint
 from learningflow.rl.envs import build_vec_env
-from learningflow.rl.evaluation import evaluate_matrix
+from learningflow.rl.evaluation import evaluate_cell, evaluate_matrix, matrix_jobs
 from learningflow.rl.settings import AlgoSettings
 from learningflow.rl.torch_setup import configure_torch
 
@@ -33,6 +35,7 @@ CELL = "high/random"
 ROLLOUTS = 2  # PPO rollouts (n_steps per env, then an update) per measurement: 256 timesteps with one env
 ROUNDS = 12  # alternating 1-env / 2-env measurements; each figure is the median over the rounds
 EVAL_EPISODES = 3  # per cell, 2 scenarios x 4 densities
+EVAL_ROUNDS = 3  # alternating in-process evaluations (high density, both scenarios), today's stepping vs the old
 
 
 def _cpu_seconds(env) -> float:
@@ -91,7 +94,24 @@ def _ratio(top: list[float], bottom: list[float]) -> list[float]:
     return [t / b for t, b in zip(top, bottom, strict=True)]
 
 
+def _eval_rates(ckpt: Path) -> tuple[list[float], list[float]]:
+    """Episodes/s of the same evaluation cells in this process, today's stepping and the old one, in turns."""
+    from learningflow.cli.bench_sim_legacy import legacy_envs
+
+    jobs = matrix_jobs(ckpt, ["merging", "overtaking"], ["high"], EVAL_EPISODES)
+    new, old = [], []
+    for _ in range(EVAL_ROUNDS):
+        for rates, legacy in ((new, False), (old, True)):
+            t0 = time.perf_counter()
+            with legacy_envs() if legacy else nullcontext():
+                episodes = sum(evaluate_cell(**job).episodes for job in jobs)
+            rates.append(episodes / (time.perf_counter() - t0))
+    return new, old
+
+
 def run(json_output: bool = False) -> dict:
+    from learningflow.cli.bench_sim_legacy import legacy_envs
+
     configure_torch()
     settings = AlgoSettings()  # the paper's PPO
     envs, models, bare = {}, {}, {}
@@ -102,6 +122,12 @@ def run(json_output: bool = False) -> dict:
             bare[n] = build_vec_env("overtaking", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=n)
             bare[n].reset()
         models["stock"], envs["stock"] = _stock(settings)
+        # Merging, one env in this process (DummyVecEnv), today's stepping and the old one.
+        envs["merging"] = build_vec_env("merging", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=1)
+        with legacy_envs():
+            envs["merging_legacy"] = build_vec_env("merging", reward_code=None, cell=CELL, eps=0.0, seed=0, n_envs=1)
+        for key in ("merging", "merging_legacy"):
+            models[key] = build_model(settings, envs[key], seed=0)
         for key, model in models.items():
             model.learn(settings.n_steps * envs[key].num_envs)  # warm-up: first resets, first update
         # Alternate the three setups in short turns, so a burst of load elsewhere (a noisy 2-core VM) hits
@@ -122,10 +148,12 @@ def run(json_output: bool = False) -> dict:
     model = models[1]
     scaling, vs_stock = _ratio(rates[2], rates[1]), _ratio(rates[1], rates["stock"])
     env_scaling = _ratio(env_rates[2], env_rates[1])
+    vs_legacy = _ratio(rates["merging"], rates["merging_legacy"])
     with tempfile.TemporaryDirectory(prefix="lf-bench-") as tmp:
         ckpt = Path(tmp) / "policy.zip"
         save_checkpoint(model, TrainState(algorithm="ppo", scenario="overtaking"), ckpt)
         matrix = evaluate_matrix(ckpt, ["overtaking", "merging"], episodes=EVAL_EPISODES, processes=2)
+        eval_new, eval_old = _eval_rates(ckpt)
     result = {
         "ppo_overtaking_high_1env_steps_s": round(median(rates[1]), 1),
         "ppo_overtaking_high_2env_steps_s": round(median(rates[2]), 1),
@@ -139,7 +167,13 @@ def run(json_output: bool = False) -> dict:
         "env_scaling_2v1": round(median(env_scaling), 2),
         "cores_used_1env": round(median(cores[1]), 2),
         "cores_used_2env": round(median(cores[2]), 2),
+        "ppo_merging_high_1env_steps_s": round(median(rates["merging"]), 1),
+        "ppo_merging_high_1env_steps_s_legacy": round(median(rates["merging_legacy"]), 1),
+        "ratio_ppo_merging_vs_legacy": round(median(vs_legacy), 2),
         "eval_episodes_s": round(matrix.episodes_per_second, 2),
+        "eval_1proc_episodes_s": round(median(eval_new), 2),
+        "eval_1proc_episodes_s_legacy": round(median(eval_old), 2),
+        "ratio_eval_vs_legacy": round(median(_ratio(eval_new, eval_old)), 2),
         "eval_episodes": sum(c.episodes for c in matrix.cells),
         "rounds": ROUNDS,
         "rollouts_per_round": ROLLOUTS,

@@ -10,8 +10,6 @@ class. tests/sim/test_traffic_equivalence.py compares whole trajectories with th
 
 from __future__ import annotations
 
-from operator import attrgetter
-
 import numpy as np
 from highway_env import utils
 from highway_env.vehicle.behavior import IDMVehicle
@@ -38,7 +36,9 @@ class FastIDMVehicle(IDMVehicle):
         if self.crashed:
             return
         action = {}
-        self.decide_lane()
+        self.follow_road()  # lateral: MOBIL
+        if self.enable_lane_change:
+            self.change_lane_policy()
         action["steering"] = clip(
             self.steering_control(self.target_lane_index), -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE
         )
@@ -54,12 +54,6 @@ class FastIDMVehicle(IDMVehicle):
             action["acceleration"] = min(action["acceleration"], target_idm_acceleration)
         action["acceleration"] = clip(action["acceleration"], -self.ACC_MAX, self.ACC_MAX)
         Vehicle.act(self, action)  # skip ControlledVehicle.act(), as the stock class does
-
-    def decide_lane(self) -> None:
-        """Lateral decision of `act`: follow the road, then MOBIL (reads others' lane targets)."""
-        self.follow_road()
-        if self.enable_lane_change:
-            self.change_lane_policy()
 
     def follow_road(self) -> None:
         """At the end of a lane, switch to the next one (stock `after_end` test)."""
@@ -94,127 +88,41 @@ class FastIDMVehicle(IDMVehicle):
         if not ego_vehicle or not isinstance(ego_vehicle, Vehicle):
             return 0
         ego_target_speed = getattr(ego_vehicle, "target_speed", 0)
-        if ego_vehicle.lane and ego_vehicle.lane.speed_limit is not None:
-            ego_target_speed = clip(ego_target_speed, 0, ego_vehicle.lane.speed_limit)
+        lane = ego_vehicle.lane
+        if lane and lane.speed_limit is not None:
+            ego_target_speed = clip(ego_target_speed, 0, lane.speed_limit)
+        speed = ego_vehicle.speed
+        # Free road: a_max (1 - (v / v0)^delta).
         acceleration = self.COMFORT_ACC_MAX * (
-            1 - np.power(max(ego_vehicle.speed, 0) / abs(utils.not_zero(ego_target_speed)), self.DELTA)
+            1 - np.power(max(speed, 0) / abs(utils.not_zero(ego_target_speed)), self.DELTA)
         )
         if front_vehicle:
-            lane = ego_vehicle.lane
-            d = self._s(lane, front_vehicle) - self._s(lane, ego_vehicle)  # ego.lane_distance_to(front)
-            acceleration -= self.COMFORT_ACC_MAX * np.power(
-                self.desired_gap(ego_vehicle, front_vehicle) / utils.not_zero(d), 2
-            )
+            frame = self._frame()
+            i = frame.index.get(id(ego_vehicle)) if frame is not None else None
+            j = frame.index.get(id(front_vehicle)) if frame is not None else None
+            if i is None or j is None:
+                d = ego_vehicle.lane_distance_to(front_vehicle)
+                gap = self.desired_gap(ego_vehicle, front_vehicle)
+            else:
+                s = frame.coords(lane).s
+                d = s[j] - s[i]  # ego.lane_distance_to(front)
+                # Desired gap s* = d0 + v T + v dv / (2 sqrt(a b)), dv the closing speed.
+                ab = -self.COMFORT_ACC_MAX * self.COMFORT_ACC_MIN
+                gap = self.DISTANCE_WANTED + speed * self.TIME_WANTED + speed * frame.closing(i, j) / (2 * np.sqrt(ab))
+            acceleration -= self.COMFORT_ACC_MAX * np.power(gap / utils.not_zero(d), 2)  # (s* / d)^2
         return acceleration
 
     def desired_gap(self, ego_vehicle, front_vehicle=None, projected: bool = True) -> float:
         d0 = self.DISTANCE_WANTED
         tau = self.TIME_WANTED
         ab = -self.COMFORT_ACC_MAX * self.COMFORT_ACC_MIN
-        if projected:
-            frame = self._frame()
-            if frame is not None:
-                dv = np.dot(frame.velocity(ego_vehicle) - frame.velocity(front_vehicle), frame.direction(ego_vehicle))
-            else:
-                dv = np.dot(ego_vehicle.velocity - front_vehicle.velocity, ego_vehicle.direction)
-        else:
+        frame = self._frame()
+        i = frame.index.get(id(ego_vehicle)) if frame is not None else None
+        j = frame.index.get(id(front_vehicle)) if frame is not None else None
+        if not projected:
             dv = ego_vehicle.speed - front_vehicle.speed
+        elif i is None or j is None:
+            dv = np.dot(ego_vehicle.velocity - front_vehicle.velocity, ego_vehicle.direction)
+        else:
+            dv = frame.closing(i, j)
         return d0 + ego_vehicle.speed * tau + ego_vehicle.speed * dv / (2 * np.sqrt(ab))
-
-
-
-def not_zero(x: np.ndarray, eps: float = 1e-2) -> np.ndarray:
-    """`utils.not_zero` on an array."""
-    return np.where(np.abs(x) > eps, x, np.where(x >= 0, eps, -eps))
-
-
-PARAMS = (  # per-vehicle attributes batch_act reads, as the columns of one array
-    "speed", "heading", "target_speed", "COMFORT_ACC_MAX", "COMFORT_ACC_MIN", "DELTA", "DISTANCE_WANTED",
-    "TIME_WANTED", "ACC_MAX", "TAU_PURSUIT", "KP_LATERAL", "KP_HEADING", "LENGTH", "MAX_STEERING_ANGLE",
-)  # fmt: skip
-
-
-_params = attrgetter(*PARAMS)
-
-
-def _clip(x: np.ndarray, lo, hi) -> np.ndarray:
-    """np.clip without its Python-level dispatch (same values)."""
-    return np.minimum(np.maximum(x, lo), hi)
-
-
-def _idm(p: np.ndarray, rows: list[int] | slice, frame, ego: list[int], front: list[int], d: list[float]):
-    """`acceleration(ego_vehicle=self, front_vehicle=front)` of the vehicles `rows` of `p`.
-
-    `ego`/`front`: frame indices (front -1 = none); `d`: the lane distance to the front one.
-    """
-    speed, target, a_max, a_min, delta, d0, tau = p[rows][:, [0, 2, 3, 4, 5, 6, 7]].T
-    limit = p[rows, len(PARAMS)]
-    # The target speed clipped to the lane's speed limit (NaN: the lane has none).
-    target = np.where(np.isnan(limit), target, _clip(target, 0, np.where(np.isnan(limit), 0, limit)))
-    # Free road: a_max (1 - (v / v0)^delta).
-    acc = a_max * (1 - np.power(np.maximum(speed, 0) / np.abs(not_zero(target)), delta))
-    has = np.array(front) >= 0
-    if has.any():
-        direction, vel = frame.directions()
-        f = np.where(has, front, ego)
-        dv = np.vecdot(vel[ego] - vel[f], direction[ego])  # closing speed along the ego heading
-        # Desired gap s* = d0 + v T + v dv / (2 sqrt(a b)); interaction term a_max (s* / d)^2.
-        gap = d0 + speed * tau + speed * dv / (2 * np.sqrt(-a_max * a_min))
-        acc = np.where(has, acc - a_max * np.power(gap / not_zero(np.array(d)), 2), acc)
-    return acc
-
-
-def batch_act(vehicles: list[FastIDMVehicle], frame) -> None:
-    """The rest of `FastIDMVehicle.act` for vehicles whose lane decisions are made: numpy rows.
-
-    Steering (the stock pursuit cascade) and IDM acceleration, with the lane-change minimum
-    and the clipping; the same expressions as the scalar methods, element by element.
-    """
-    ego = [frame.index[id(v)] for v in vehicles]
-    p = np.array(
-        [(*_params(v), np.nan if v.lane.speed_limit is None else v.lane.speed_limit) for v in vehicles], dtype=float
-    )
-    speed, heading = p[:, 0], p[:, 1]
-    tau, kp_lat, kp_heading, length, max_steer = p[:, 9:14].T
-    # Steering: lateral position -> lateral speed -> heading reference -> heading rate -> steering.
-    network = vehicles[0].road.network
-    targets = [network.get_lane(v.target_lane_index) for v in vehicles]
-    sr = [frame.sr_of(lane, v) for lane, v in zip(targets, vehicles, strict=True)]
-    s_t, r_t = np.array(sr).T
-    s_next = (s_t + speed * tau).tolist()
-    future_heading = np.array([lane.heading_at(s) for lane, s in zip(targets, s_next, strict=True)], dtype=float)
-    lateral_speed_command = -kp_lat * r_t
-    v_nz = not_zero(speed)
-    heading_command = np.arcsin(_clip(lateral_speed_command / v_nz, -1, 1))
-    heading_ref = future_heading + _clip(heading_command, -np.pi / 4, np.pi / 4)
-    heading_rate_command = kp_heading * ((heading_ref - heading + np.pi) % (2 * np.pi) - np.pi)  # wrap_to_pi
-    slip_angle = np.arcsin(_clip(length / 2 / v_nz * heading_rate_command, -1, 1))
-    steering = _clip(np.arctan(2 * np.tan(slip_angle)), -max_steer, max_steer).tolist()
-    # Longitudinal: IDM behind the front vehicle of the current lane, and of the target lane
-    # while changing lane (the smaller of the two).
-    acc = _idm(p, slice(None), frame, ego, *_fronts(vehicles, frame, ego, [v.lane_index for v in vehicles]))
-    changing = [i for i, v in enumerate(vehicles) if v.lane_index != v.target_lane_index]
-    if changing:
-        sub, sub_ego = [vehicles[i] for i in changing], [ego[i] for i in changing]
-        fronts = _fronts(sub, frame, sub_ego, [v.target_lane_index for v in sub])
-        acc[changing] = np.minimum(acc[changing], _idm(p, changing, frame, sub_ego, *fronts))
-    acc_max = p[:, 8]
-    acc = _clip(acc, -acc_max, acc_max).tolist()
-    for i, v in enumerate(vehicles):
-        v.action = {"steering": steering[i], "acceleration": acc[i]}
-
-
-def _fronts(vehicles: list, frame, ego: list[int], lane_indices: list) -> tuple[list[int], list[float]]:
-    """Front vehicle (frame index, -1 = none) on the given lanes, and the distance on `v.lane`."""
-    front, d = [], []
-    for v, k, lane_index in zip(vehicles, ego, lane_indices, strict=True):
-        found = v.road.neighbour_vehicles(v, lane_index)[0]
-        if found is None:
-            front.append(-1)
-            d.append(1.0)
-            continue
-        j = frame.index[id(found)]
-        s = frame.coords(v.lane).s
-        front.append(j)
-        d.append(s[j] - s[k])
-    return front, d

@@ -21,7 +21,6 @@ from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
-from learningflow.sim.envs.fastidm import FastIDMVehicle, batch_act
 from learningflow.sim.envs.frame import Frame, LaneTable
 
 MARGIN = 1e-6  # m (or rad): pruning slack, >> float rounding of the vectorized bounds
@@ -166,21 +165,8 @@ class FastRoad(Road):
         return frame
 
     def act(self) -> None:
-        """Stock order of the vehicles' decisions; the IDM vehicles' controls then in one batch.
-
-        Only lane decisions read other vehicles' decisions (their lane targets), so they run in
-        the stock order first; steering and acceleration read positions alone.
-        """
         self._frame = None  # anything may have moved since the last sub-step (resets, tests)
-        batch = []
-        for vehicle in self.vehicles:
-            if type(vehicle).act is FastIDMVehicle.act and not vehicle.crashed:
-                vehicle.decide_lane()
-                batch.append(vehicle)
-            else:
-                vehicle.act()
-        if batch:
-            batch_act(batch, self.frame)
+        super().act()
 
     def step(self, dt: float) -> None:
         self._frame = None

@@ -76,8 +76,7 @@ class Frame:
         self._lanes: dict[int, LaneCoords] = {}
         self._table: LaneTable | None = getattr(road.network, "lane_table", lambda: None)()
         self._rows: tuple[list, list, list] | None = None
-        self._dir: np.ndarray | None = None
-        self._vel: np.ndarray | None = None
+        self._closing: list | None = None
 
     def fresh_for(self, road) -> bool:
         """Still the same entities (a vehicle added or removed invalidates the snapshot)."""
@@ -112,19 +111,12 @@ class Frame:
         coords = self.coords(lane)
         return coords.s[k], coords.lat[k]
 
-    def directions(self) -> tuple[np.ndarray, np.ndarray]:
-        """Every entity's stock `direction` and `velocity`, as rows."""
-        if self._dir is None:
+    def closing(self, i: int, j: int) -> float:
+        """Stock `np.dot(e_i.velocity - e_j.velocity, e_i.direction)`: i's closing speed on j."""
+        if self._closing is None:
             heading = np.array([float(e.heading) for e in self.entities])
             speed = np.array([float(e.speed) for e in self.entities])
-            self._dir = np.stack([np.cos(heading), np.sin(heading)], axis=1)  # stock `direction`
-            self._vel = speed[:, None] * self._dir  # stock `velocity` = speed * direction
-        return self._dir, self._vel
-
-    def direction(self, entity) -> np.ndarray:
-        k = self.index.get(id(entity))
-        return entity.direction if k is None else self.directions()[0][k]
-
-    def velocity(self, entity) -> np.ndarray:
-        k = self.index.get(id(entity))
-        return entity.velocity if k is None else self.directions()[1][k]
+            direction = np.stack([np.cos(heading), np.sin(heading)], axis=1)  # stock `direction`
+            velocity = speed[:, None] * direction  # stock `velocity` = speed * direction
+            self._closing = np.vecdot(velocity[:, None, :] - velocity[None, :, :], direction[:, None, :]).tolist()
+        return self._closing[i][j]
