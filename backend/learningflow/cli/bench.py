@@ -18,6 +18,10 @@ BENCHMARKS = {
         "learningflow.cli.bench_sim",
         "Scenario steps/s with and without the MPC, vs stock highway-env, MPC solves.",
     ),
+    "sim-profile": (
+        "learningflow.cli.bench_sim_profile",
+        "cProfile of a merging step, today's traffic stepping and the old one: top 10 functions by own time.",
+    ),
     "sandbox": ("learningflow.cli.bench_sandbox", "Sandboxed reward call overhead vs plain Python (µs per call)."),
     "serve": ("learningflow.cli.bench_serve", "SSE p99 latency with 100 clients, PostgreSQL ingestion, run page."),
     "experiment": (

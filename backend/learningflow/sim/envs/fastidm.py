@@ -10,10 +10,14 @@ class. tests/sim/test_traffic_equivalence.py compares whole trajectories with th
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from highway_env import utils
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
+
+QUARTER_PI, TWO_PI = np.pi / 4, 2 * np.pi  # the stock code's clip and wrap_to_pi constants
 
 
 def clip(x, lo, hi):
@@ -73,16 +77,18 @@ class FastIDMVehicle(IDMVehicle):
         target_lane = self.road.network.get_lane(target_lane_index)
         frame = self._frame()
         lane_coords = target_lane.local_coordinates(self.position) if frame is None else frame.sr_of(target_lane, self)
-        lane_next_coords = lane_coords[0] + self.speed * self.TAU_PURSUIT
-        lane_future_heading = target_lane.heading_at(lane_next_coords)
-        # lateral position -> lateral speed -> heading reference -> heading rate -> steering
+        speed = self.speed
+        speed_nz = utils.not_zero(speed)
+        lane_future_heading = float(target_lane.heading_at(lane_coords[0] + speed * self.TAU_PURSUIT))
+        # lateral position -> lateral speed -> heading reference -> heading rate -> steering.
+        # (Python floats from here: the same IEEE operations as numpy scalars, `%` included.)
         lateral_speed_command = -self.KP_LATERAL * lane_coords[1]
-        heading_command = np.arcsin(clip(lateral_speed_command / utils.not_zero(self.speed), -1, 1))
-        heading_ref = lane_future_heading + clip(heading_command, -np.pi / 4, np.pi / 4)
-        heading_rate_command = self.KP_HEADING * utils.wrap_to_pi(heading_ref - self.heading)
-        slip_angle = np.arcsin(clip(self.LENGTH / 2 / utils.not_zero(self.speed) * heading_rate_command, -1, 1))
-        steering_angle = np.arctan(2 * np.tan(slip_angle))
-        return float(clip(steering_angle, -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE))
+        heading_command = float(np.arcsin(clip(lateral_speed_command / speed_nz, -1, 1)))
+        heading_ref = lane_future_heading + clip(heading_command, -QUARTER_PI, QUARTER_PI)
+        heading_rate_command = self.KP_HEADING * ((heading_ref - self.heading + math.pi) % TWO_PI - math.pi)
+        slip_angle = np.arcsin(clip(self.LENGTH / 2 / speed_nz * heading_rate_command, -1, 1))
+        steering_angle = float(np.arctan(2 * np.tan(slip_angle)))
+        return clip(steering_angle, -self.MAX_STEERING_ANGLE, self.MAX_STEERING_ANGLE)
 
     def acceleration(self, ego_vehicle, front_vehicle=None, rear_vehicle=None) -> float:
         if not ego_vehicle or not isinstance(ego_vehicle, Vehicle):

@@ -69,8 +69,6 @@ class FastRoadNetwork(RoadNetwork):
                 else:
                     other.append(k)
             self._table = table = (lanes, bounds, other)
-            # The same numbers as columns, for the batched lookup of all vehicles at once.
-            self._columns = np.array([b[1:] for b in bounds], dtype=float).reshape(-1, 10).T if bounds else None
         return table
 
     def get_closest_lane_index(self, position: np.ndarray, heading: float | None = None):
@@ -104,6 +102,20 @@ class FastRoadNetwork(RoadNetwork):
 
 
 
+    def _bound_columns(self) -> tuple:
+        """The distance-bound numbers of `_lane_table` as matrices for `closest_lane_indices`."""
+        _, bounds, _ = self._lane_table()
+        cols = getattr(self, "_bounds_of", None)
+        if cols is None or cols[0] is not bounds:
+            sx, sy, d0, d1, l0, l1, length, lane_heading, amp, is_exact = np.array(
+                [b[1:] for b in bounds], dtype=float
+            ).T
+            project = np.array([np.concatenate([d0, l0]), np.concatenate([d1, l1])])  # (2, 2 lanes)
+            offset = np.concatenate([sx * d0 + sy * d1, sx * l0 + sy * l1])
+            not_exact = np.where(is_exact > 0, 0.0, math.inf)
+            self._bounds_of = cols = (bounds, project, offset, length, lane_heading, amp, is_exact, not_exact)
+        return cols[1:]
+
     def lane_table(self) -> LaneTable:
         """Lane columns for the frames' batched lane coordinates (rebuilt when lanes change)."""
         lanes, _, _ = self._lane_table()
@@ -123,14 +135,16 @@ class FastRoadNetwork(RoadNetwork):
         lanes, bounds, other = self._lane_table()
         if other or not bounds:
             return [self.get_closest_lane_index(p, h) for p, h in zip(pos, heading, strict=True)]
-        sx, sy, d0, d1, l0, l1, length, lane_heading, amp, is_exact = self._columns
-        is_exact = is_exact.astype(bool)
-        dx, dy = pos[:, :1] - sx, pos[:, 1:] - sy
-        s, r = dx * d0 + dy * d1, dx * l0 + dy * l1
-        dist = np.maximum(np.abs(r) - amp, 0.0) + np.maximum(s - length, 0.0) + np.maximum(-s, 0.0)
+        project, offset, length, lane_heading, amp, exact, not_exact = self._bound_columns()
+        # (s, r) of every vehicle on every lane's base line in one product: s = p . d - start . d,
+        # r = p . n - start . n (a different rounding from the scalar bounds, far below MARGIN).
+        sr = pos @ project - offset
+        s, r = sr[:, : len(bounds)], sr[:, len(bounds) :]
+        # max(s - length, 0) + max(-s, 0) is max(s - length, -s, 0) for length >= 0.
+        dist = np.maximum(np.abs(r) - amp, 0.0) + np.maximum(np.maximum(s - length, -s), 0.0)
         angle = np.abs((heading[:, None] - lane_heading + math.pi) % (2 * math.pi) - math.pi)
-        dist = dist + np.where(is_exact, angle, 0.0)
-        best = np.where(is_exact, dist, math.inf).min(axis=1)
+        dist += angle * exact
+        best = (dist + not_exact).min(axis=1)  # not_exact: +inf on sine lanes (bounds, not exact)
         candidates = dist <= best[:, None] + MARGIN
         counts, first = candidates.sum(axis=1).tolist(), candidates.argmax(axis=1).tolist()
         out = []

@@ -45,11 +45,11 @@ class LaneTable:
         self.start = np.array([lane.start for lane in simple], dtype=float).reshape(-1, 1, 2)
         self.direction = np.array([lane.direction for lane in simple], dtype=float).reshape(-1, 1, 2)
         self.lateral = np.array([lane.direction_lateral for lane in simple], dtype=float).reshape(-1, 1, 2)
-        sine = [type(lane) is SineLane for lane in simple]
-        self.sine = np.array(sine, dtype=bool)[:, None]
-        self.amplitude = np.array([lane.amplitude if k else 0.0 for lane, k in zip(simple, sine, strict=True)])[:, None]
-        self.pulsation = np.array([lane.pulsation if k else 0.0 for lane, k in zip(simple, sine, strict=True)])[:, None]
-        self.phase = np.array([lane.phase if k else 0.0 for lane, k in zip(simple, sine, strict=True)])[:, None]
+        sines = [lane for lane in simple if type(lane) is SineLane]
+        self.sine = np.array([self.row[id(lane)] for lane in sines], dtype=int)
+        self.amplitude = np.array([lane.amplitude for lane in sines], dtype=float)[:, None]
+        self.pulsation = np.array([lane.pulsation for lane in sines], dtype=float)[:, None]
+        self.phase = np.array([lane.phase for lane in sines], dtype=float)[:, None]
         # on_lane(margin=1): |lat| <= width / 2 + 1 and -VEHICLE_LENGTH <= s < length + VEHICLE_LENGTH
         self.half = np.array([lane.width / 2 + 1 for lane in simple])[:, None]
         self.lo = np.array([-lane.VEHICLE_LENGTH for lane in simple])[:, None]
@@ -60,8 +60,9 @@ class LaneTable:
         delta = pos[None, :, :] - self.start
         s = np.vecdot(delta, self.direction)
         lat = np.vecdot(delta, self.lateral)
-        # SineLane.local_coordinates: lateral offset from the sine centre line.
-        lat = np.where(self.sine, lat - self.amplitude * np.sin(self.pulsation * s + self.phase), lat)
+        if self.sine.size:  # SineLane.local_coordinates: lateral offset from the sine centre line
+            k = self.sine
+            lat[k] = lat[k] - self.amplitude * np.sin(self.pulsation * s[k] + self.phase)
         on = eligible & (np.abs(lat) <= self.half) & (self.lo <= s) & (s < self.hi)
         return s.tolist(), lat.tolist(), on.tolist()
 
