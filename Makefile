@@ -21,10 +21,11 @@ $(BUNDLE): frontend/package.json frontend/package-lock.json frontend/build.mjs $
 
 assets: $(BUNDLE)
 
-# Debian packages the tests need: Chromium for the browser tests, docker-compose to validate the compose file.
+# Debian packages the tests need: Chromium for the browser tests, docker-compose to validate the compose file,
+# libseccomp2 for the reward sandbox's seccomp filter.
 system-deps:
-	@if ! command -v chromium >/dev/null || ! command -v docker-compose >/dev/null; then \
-		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium docker-compose >/dev/null; \
+	@if ! command -v chromium >/dev/null || ! command -v docker-compose >/dev/null || ! ldconfig -p | grep -q libseccomp.so.2; then \
+		apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium docker-compose libseccomp2 >/dev/null; \
 	fi
 
 run: $(STAMP) assets

@@ -26,7 +26,7 @@ KEYS = {
     "serve": {"sse_p99_ms", "ingest_episodes_per_s", "run_page_ms_200k"},
     "sim": {"ratio_mpc_overhead", "ratio_vs_stock_merge", "ratio_vs_current_merging_high", "mpc_sqp_mean_ms"},
     "sim-profile": {"step_ms_current", "step_ms_legacy", "ratio_step_legacy_over_current"},
-    "sandbox": {"edit_check_ms_p50", "approve_edit_ms_p50"},
+    "sandbox": {"edit_check_ms_p50", "approve_edit_ms_p50", "os_isolation_overhead_us"},
     "page": {"run_page_ms_200k", "cold_run_page_ms", "cold_compare_page_ms", "run_page_bytes", "runs_list_ms_10k"},
     "experiment": {
         "experiment_runs_per_hour_1worker",

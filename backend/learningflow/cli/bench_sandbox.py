@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 from rich.table import Table
 
-from learningflow.cli import bench_review, consoles
+from learningflow.cli import bench_isolation, bench_review, consoles
 from learningflow.reward import check_reward, compile_reward
 from learningflow.reward.program import compile_reward as _compile  # for cache_clear
 from learningflow.reward.states import recorded_states
@@ -135,6 +135,7 @@ def run(json_output: bool) -> dict:
         "check_reward_s": round(dry_run_s, 3),
         "check_reward_ok": report.ok,
         **bench_review.measure(),  # the reviewer's wait over HTTP: edit check and approval, warm and cold
+        **bench_isolation.measure(),  # the OS layer's added cost per env step (reward/isolation.py)
     }
     for name, r in results.items():
         for key, value in r.items():
@@ -162,6 +163,13 @@ def run(json_output: bool) -> dict:
     console.print(
         f"over HTTP: edit check p50 {flat['edit_check_ms_p50']:.0f} ms warm, {flat['edit_check_cold_ms_p50']:.0f} ms "
         f"cold ({flat['warm_speedup']:.2f}x); approve an edit p50 {flat['approve_edit_ms_p50']:.0f} ms"
+    )
+    console.print(
+        f"OS isolation ({flat['os_isolation_layers']}): {flat['os_isolation_overhead_us']:.3f} us per env step "
+        f"(target < {TARGET_US:g}) = {flat.get('os_isolation_syscalls_per_step', '?')} system calls x "
+        f"({flat['os_isolation_syscall_ns_after']:.1f} - {flat['os_isolation_syscall_ns_before']:.1f}) ns; "
+        f"end to end {flat['os_isolation_end_to_end_us']:.0f} us (noise) "
+        f"on a {flat['os_isolation_step_us']:.0f} us step"
     )
     if json_output:
         print(json.dumps(flat))

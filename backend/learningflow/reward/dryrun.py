@@ -16,6 +16,8 @@ import time
 from typing import Any
 
 from learningflow.reward.errors import RewardCodeError, RewardRuntimeError
+from learningflow.reward.isolation import enabled as isolation_enabled
+from learningflow.reward.isolation import isolate
 from learningflow.reward.program import compile_reward
 from learningflow.sim.reward_state import RewardState
 
@@ -86,6 +88,8 @@ def _failure(
 def main() -> None:
     request = json.loads(sys.stdin.read())
     _limit_self(float(request["cpu_seconds"]), int(request["memory_mb"]))
+    if isolation_enabled():
+        isolate()  # no sockets, no processes, no writes anywhere (the answer goes out on stdout)
     sys.stdout.write(json.dumps({"ready": True}) + "\n")
     sys.stdout.flush()
     answer = run(request)

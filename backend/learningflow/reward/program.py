@@ -14,6 +14,7 @@ import numpy as np
 
 from learningflow.reward.errors import RewardCodeError, RewardRuntimeError, SandboxEnvironmentError
 from learningflow.reward.guards import Budget, make_globals
+from learningflow.reward.isolation import refusal_hint
 from learningflow.reward.policy import (
     MAX_ABS_VALUE,
     MAX_COMPONENT_NAME,
@@ -66,7 +67,7 @@ class RewardProgram:
             text = str(exc)
             text = text if len(text) <= 300 else text[:300] + "..."
             raise RewardRuntimeError(
-                f"reward code raised {type(exc).__name__}: {text}", _reward_line(exc.__traceback__)
+                f"reward code raised {type(exc).__name__}: {text}{refusal_hint(exc)}", _reward_line(exc.__traceback__)
             ) from None
         return check_result(result)
 

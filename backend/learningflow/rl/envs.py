@@ -9,10 +9,13 @@ from dataclasses import dataclass
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
+from learningflow.reward.isolation import enabled as isolation_enabled
 from learningflow.rl.actions import ACTION_WRAPPERS
 from learningflow.rl.curriculum import EpsGreedyCurriculum
 from learningflow.rl.reward_errors import RaiseRewardErrors, ReportRewardErrors
 from learningflow.sim.curriculum import CurriculumCell
+
+ENV_MEMORY_MB = 1024  # address space an isolated env process may add to what it maps after start-up
 
 
 def default_n_envs() -> int:
@@ -38,6 +41,15 @@ class EnvFactory:
     pool: tuple[str, ...] = ()
     env_config: tuple[tuple[str, object], ...] = ()
     cpu: int | None = None  # pin the env process to this core (SubprocVecEnv with one env per core)
+    isolate: bool = False  # restrict the env process (reward/isolation.py) once the env is built
+
+    def reward_fn(self):
+        """The compiled reward program (None: the scenario's manual reward)."""
+        if self.reward_code is None:
+            return None
+        from learningflow.reward import compile_reward
+
+        return compile_reward(self.reward_code)
 
     def __call__(self):
         from learningflow.sim.scenarios import make_env
@@ -47,16 +59,16 @@ class EnvFactory:
             # the learner's core, where they queue until rebalanced; one core each keeps the step parallel.
             os.sched_setaffinity(0, {self.cpu})
 
-        reward_fn = None
-        if self.reward_code is not None:
-            from learningflow.reward import compile_reward
-
-            reward_fn = compile_reward(self.reward_code)
-        env = make_env(self.scenario, reward_fn=reward_fn, config=dict(self.env_config) or None)
+        env = make_env(self.scenario, reward_fn=self.reward_fn(), config=dict(self.env_config) or None)
         pool = [CurriculumCell.parse_key(k) for k in self.pool] or None
         env = EpsGreedyCurriculum(env, CurriculumCell.parse_key(self.cell), self.eps, seed=self.seed, pool=pool)
         wrapper = ACTION_WRAPPERS[self.algorithm]
-        return Monitor(ReportRewardErrors(wrapper(env) if wrapper else env))
+        env = Monitor(ReportRewardErrors(wrapper(env) if wrapper else env))
+        if self.isolate:  # everything is imported and built: from here on the process only steps
+            from learningflow.reward.isolation import isolate
+
+            isolate(memory_mb=ENV_MEMORY_MB)
+        return env
 
 
 def build_vec_env(
@@ -76,6 +88,9 @@ def build_vec_env(
     n = n_envs or default_n_envs()
     cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
     pin = 1 < n <= len(cpus)  # more env processes than cores: leave the placement to the scheduler
+    # Reward code runs in env processes only, each restricted by the OS layer (one env included);
+    # the scenario's manual reward (None) is ours and may run in the trainer's process.
+    isolated = reward_code is not None and isolation_enabled()
     factories = [
         EnvFactory(
             scenario,
@@ -87,9 +102,10 @@ def build_vec_env(
             tuple(pool),
             tuple((env_config or {}).items()),
             cpu=cpus[i] if pin else None,
+            isolate=isolated,
         )
         for i in range(n)
     ]
-    vec = DummyVecEnv(factories) if n == 1 else SubprocVecEnv(factories, start_method="forkserver")
+    vec = DummyVecEnv(factories) if n == 1 and not isolated else SubprocVecEnv(factories, start_method="forkserver")
     vec.seed(seed)
     return RaiseRewardErrors(vec)

@@ -100,8 +100,6 @@ class FastRoadNetwork(RoadNetwork):
         ]
         return lanes[candidates[int(np.argmin(distances))]][0]
 
-
-
     def _bound_columns(self) -> tuple:
         """The distance-bound numbers of `_lane_table` as matrices for `closest_lane_indices`."""
         _, bounds, _ = self._lane_table()
