@@ -346,6 +346,44 @@ def test_charts_mark_stage_boundaries_and_smoothing_is_selectable(browser, sqlit
     assert errors == []
 
 
+def test_x_axis_by_episode_timestep_or_training_time(browser, sqlite_stack, trained_run):
+    run_id = trained_run["id"]
+    data = sqlite_stack.http.get(f"/api/runs/{run_id}/series").json()
+    episodes = sqlite_stack.http.get(f"/api/runs/{run_id}/episodes").json()
+    assert data["timestep"] == [e["timestep"] for e in episodes]  # one bin per episode in this short run
+    assert all(b > a for a, b in zip(data["wall"], data["wall"][1:], strict=False))  # stages end to end
+    page = browser.new_page(viewport={"width": 1280, "height": 900})
+    errors: list[str] = []
+    page.on("pageerror", lambda exc: errors.append(str(exc)))
+    sqlite_stack.login(page)
+    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
+    page.wait_for_selector("#chart-eps .main-svg")
+    xs = "document.getElementById('chart-return').data[0].x"
+    title = "document.getElementById('chart-return').layout.xaxis.title.text"
+    shapes = "document.getElementById('chart-return').layout.shapes.map(s => s.x0)"
+    assert page.evaluate(xs) == list(range(len(episodes))) and page.evaluate(title) == "episode"
+    live = page.evaluate(  # streamed episodes merge into the same positions as the server's bins
+        "(eps) => { const s = LFCharts.emptySeries();"
+        " for (const e of eps) LFCharts.addEpisode(s, e, e.stage_index, 0); return [s.timestep, s.wall]; }",
+        episodes,
+    )
+    assert live[0] == data["timestep"] and live[1] == pytest.approx(data["wall"], abs=0.01)
+    page.select_option("#x-axis", "timestep")
+    assert page.evaluate(xs) == data["timestep"] and page.evaluate(title) == "env timesteps"
+    assert page.evaluate(shapes) == [data["timestep"][5], data["timestep"][11]]  # the end of each stage before
+    page.select_option("#x-axis", "wall")
+    assert page.evaluate(xs) == pytest.approx(data["wall"]) and page.evaluate(title) == "training time (s)"
+    offsets = data["stage_offsets"]
+    assert page.evaluate(shapes) == pytest.approx([offsets["1"], offsets["2"]])
+    page.reload()  # the choice is kept, here and on the compare page
+    expect(page.locator("#x-axis")).to_have_value("wall")
+    page.goto(f"{sqlite_stack.base_url}/compare?runs={run_id}")
+    page.wait_for_function("document.body.dataset.compareRendered === 'true'")
+    expect(page.locator("#x-axis")).to_have_value("wall")
+    assert page.evaluate("document.getElementById('compare-return').data[0].x") == pytest.approx(data["wall"])
+    assert errors == []
+
+
 def test_a_stage_checkpoint_downloads_as_an_sb3_zip_that_ppo_loads(sqlite_stack, trained_run):
     import io
 

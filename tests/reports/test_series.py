@@ -8,8 +8,9 @@ import pytest
 from learningflow.reports import series
 from learningflow.store import rollup
 from learningflow.store.db import session_scope
-from learningflow.store.models import Episode, Run
+from learningflow.store.models import Episode, EpisodeRollup, Run
 from sqlalchemy import delete, insert
+from sqlmodel import select
 
 CELLS = ("empty/normal", "low/aggressive", "high/mixed")
 
@@ -33,7 +34,7 @@ def _episodes(run_id: int, n: int, stage_episodes: int) -> list[dict]:
                 cell=rng.choice(CELLS),
                 eps_pick=rng.random() < 0.2,
                 timestep=10 * i,
-                wall_time=0.1,
+                wall_time=0.5 * (i % stage_episodes + 1),  # s since its stage started
             )  # fmt: skip
         )
     return rows
@@ -48,7 +49,9 @@ def long_run(data_dir, monkeypatch):
         session.flush()
         rows = _episodes(run.id, 3000, 700)
         session.execute(insert(Episode), rows)
-        rollup.add(session, run.id, [Episode(**r) for r in rows])
+        for start in range(0, len(rows), 70):  # in batches as training writes them (blocks grow)
+            rollup.add(session, run.id, [Episode(**r) for r in rows[start : start + 70]])
+            session.flush()
     return run.id, rows
 
 
@@ -109,3 +112,35 @@ def test_rerun_stage_rebuilds_its_blocks_and_stale_rollups_heal(long_run):
     with session_scope() as session:
         assert sum(series.run_series(session, run_id, max_points=12)["count"]) == 2800
         assert rollup.covered(session, run_id) == 2800
+
+
+def test_timestep_and_wall_axes_equal_on_both_paths(long_run, monkeypatch):
+    """Per bin: the timesteps done and the training seconds, stages laid end to end (review time left out)."""
+    run_id, rows = long_run
+    with session_scope() as session:
+        rolled = series.run_series(session, run_id, max_points=12)
+        monkeypatch.setattr(series, "DIRECT_MAX", 10_000)
+        direct = series.run_series(session, run_id, max_points=10)  # width 300 too, from the episodes
+    assert direct["width"] == rolled["width"] == 300
+    durations = {}
+    for r in rows:
+        durations[r["stage_index"]] = max(durations.get(r["stage_index"], 0.0), r["wall_time"])
+    offsets = {st: sum(durations[s] for s in durations if s < st) for st in durations}
+    want_t = [max(10 * i for i in range(b * 300, b * 300 + 300)) for b in range(10)]
+    want_w = [max(offsets[r["stage_index"]] + r["wall_time"] for r in rows[b * 300 : b * 300 + 300]) for b in range(10)]
+    for s in (rolled, direct):
+        assert s["timestep"] == want_t
+        assert s["wall"] == pytest.approx(want_w)
+        assert s["stage_offsets"] == {str(k): pytest.approx(v) for k, v in offsets.items()}
+    assert offsets[1] == 350.0 and rolled["wall"][-1] == pytest.approx(4 * 350 + 0.5 * (2999 - 2800 + 1))
+
+
+def test_blocks_without_axis_fields_are_rebuilt(long_run):
+    run_id, _ = long_run
+    with session_scope() as session:
+        for row in session.exec(select(EpisodeRollup).where(EpisodeRollup.run_id == run_id)).all():
+            row.sums = {k: v for k, v in row.sums.items() if k not in ("tmax", "wall")}  # as written before
+            session.add(row)
+    with session_scope() as session:
+        s = series.run_series(session, run_id, max_points=12)
+    assert s["timestep"][-1] == 29990 and s["wall"][-1] > 0

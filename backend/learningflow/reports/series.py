@@ -45,14 +45,34 @@ def _binned(session: Session, run_id: int, max_points: int) -> dict:
     n, last = conn.execute(select(func.count(), func.max(_ep.index)).where(_ep.run_id == run_id)).one()
     need = bin_width(last + 1 if last is not None else 0, max_points)
     if n <= DIRECT_MAX or need <= 1:
-        names, rows = _from_episodes(session, run_id, need)
-        return _merge(rows, names, need, n, last, eps_of)
-    if rollup.covered(session, run_id) != n:  # written before rollups existed, or interrupted: rebuild once
-        rollup.rebuild_from(session, run_id, 0)
+        offsets = stage_offsets(
+            dict(
+                conn.execute(
+                    select(_ep.stage_index, func.max(_ep.wall_time))
+                    .where(_ep.run_id == run_id)
+                    .group_by(_ep.stage_index)
+                ).all()
+            )
+        )
+        names, rows = _from_episodes(session, run_id, need, offsets)
+        return _merge(rows, names, need, n, last, eps_of, offsets)
+    stale = conn.execute(select(_ro.sums).where(_ro.run_id == run_id).limit(1)).scalar()
+    if rollup.covered(session, run_id) != n or not rollup.current(_json(stale)):
+        rollup.rebuild_from(session, run_id, 0)  # before rollups (or their axis fields), or interrupted: once
         session.commit()
     w = math.ceil(need / rollup.WIDTH) * rollup.WIDTH
-    names, rows = _from_rollup(session, run_id, w // rollup.WIDTH)
-    return _merge(rows, names, w, n, last, eps_of)
+    names, rows, offsets = _from_rollup(session, run_id, w // rollup.WIDTH)
+    return _merge(rows, names, w, n, last, eps_of, offsets)
+
+
+def stage_offsets(durations: dict[int, float]) -> dict[int, float]:
+    """Each stage's start on the run's training-time axis: the summed wall times of the stages before it
+    (a stage's duration is its last episode's wall time; time spent in review is not on the axis)."""
+    offsets, t = {}, 0.0
+    for stage in sorted(durations):
+        offsets[stage] = t
+        t += float(durations[stage] or 0.0)
+    return offsets
 
 
 def stage_marks(session: Session, run_id: int) -> list[dict]:
@@ -80,7 +100,7 @@ def stage_marks(session: Session, run_id: int) -> list[dict]:
     return marks
 
 
-def _from_episodes(session: Session, run_id: int, w: int) -> tuple[list[str], list]:
+def _from_episodes(session: Session, run_id: int, w: int, offsets: dict[int, float]) -> tuple[list[str], list]:
     conn = session.connection()
     b = (_ep.index / w).cast(Integer) if w > 1 else _ep.index
     names: set[str] = set()
@@ -89,6 +109,7 @@ def _from_episodes(session: Session, run_id: int, w: int) -> tuple[list[str], li
     ordered = sorted(names)
     outcome_sums = [func.sum(case((_ep.outcome == o, 1), else_=0)) for o in OUTCOMES]
     value = {name: _ep.components[name].as_float() for name in ordered}
+    offset = case(*[(_ep.stage_index == st, off) for st, off in offsets.items()], else_=0.0) if offsets else 0.0
     rows = conn.execute(
         select(
             b,
@@ -101,6 +122,8 @@ def _from_episodes(session: Session, run_id: int, w: int) -> tuple[list[str], li
             func.max(_ep.stage_index),
             *[func.sum(value[name]) for name in ordered],
             *[func.count(value[name]) for name in ordered],
+            func.max(_ep.timestep),
+            func.max(_ep.wall_time + offset),
         )
         .where(_ep.run_id == run_id)
         .group_by(b, _ep.cell, _ep.eps_pick)
@@ -109,7 +132,7 @@ def _from_episodes(session: Session, run_id: int, w: int) -> tuple[list[str], li
     return ordered, rows
 
 
-def _from_rollup(session: Session, run_id: int, blocks_per_bin: int) -> tuple[list[str], list]:
+def _from_rollup(session: Session, run_id: int, blocks_per_bin: int) -> tuple[list[str], list, dict[int, float]]:
     conn = session.connection()
     raw = conn.execute(
         select(_ro.block, _ro.count, _ro.success, _ro.collision, _ro.timeout, _ro.ret_sum, _ro.stage_max, _ro.sums)
@@ -119,6 +142,11 @@ def _from_rollup(session: Session, run_id: int, blocks_per_bin: int) -> tuple[li
     decoded = [(r, _json(r[7])) for r in raw]
     names = sorted({name for _, sums in decoded for name in sums.get("sum", {})})
     k = len(names)
+    durations: dict[int, float] = {}
+    for _, sums in decoded:
+        for stage, wall in sums.get("wall", {}).items():
+            durations[int(stage)] = max(durations.get(int(stage), 0.0), wall)
+    offsets = stage_offsets(durations)
     rows = []
     bins: dict[int, list] = {}
     cells: dict[int, dict[str, int]] = {}
@@ -126,7 +154,7 @@ def _from_rollup(session: Session, run_id: int, blocks_per_bin: int) -> tuple[li
         b = r[0] // blocks_per_bin
         acc = bins.get(b)
         if acc is None:
-            acc = bins[b] = [0, 0, 0, 0, 0.0, 0] + [0.0] * k + [0] * k
+            acc = bins[b] = [0, 0, 0, 0, 0.0, 0] + [0.0] * k + [0] * k + [0, 0.0]
             cells[b] = {}
         for i in range(4):
             acc[i] += r[1 + i]
@@ -138,6 +166,8 @@ def _from_rollup(session: Session, run_id: int, blocks_per_bin: int) -> tuple[li
             acc[6 + k + j] += n.get(name, 0)
         for key, count in sums.get("cells", {}).items():
             cells[b][key] = cells[b].get(key, 0) + count
+        acc[-2] = max(acc[-2], sums.get("tmax", 0))
+        acc[-1] = max([acc[-1]] + [offsets[int(st)] + wall for st, wall in sums.get("wall", {}).items()])
     for b, acc in bins.items():
         # The bin's totals ride on its first (cell, eps pick) group; the others only feed the timeline.
         groups = sorted(cells[b].items()) or [("|0", 0)]
@@ -146,22 +176,24 @@ def _from_rollup(session: Session, run_id: int, blocks_per_bin: int) -> tuple[li
             if g == 0:
                 rows.append((b, cell, pick == "1", count, acc[0], *acc[1:]))
             else:
-                rows.append((b, cell, pick == "1", count, 0, 0, 0, 0, 0.0, acc[5], *([0.0] * k), *([0] * k)))
-    return names, rows
+                rows.append((b, cell, pick == "1", count, 0, 0, 0, 0, 0.0, acc[5], *([0.0] * k), *([0] * k), 0, 0.0))
+    return names, rows, offsets
 
 
 def _json(value) -> dict:
     return json.loads(value) if isinstance(value, str) else (value or {})
 
 
-def _merge(rows, names: list[str], w: int, n: int, last: int | None, eps_of) -> dict:
+def _merge(rows, names: list[str], w: int, n: int, last: int | None, eps_of, offsets: dict[int, float]) -> dict:
     """Fold (bin, cell, eps pick, group episodes, bin episodes, S, C, TO, return sum, stage, component sums,
-    component counts) rows into bins, and keep the (bin, cell, eps pick) groups as the curriculum timeline."""
+    component counts, max timestep, max training time) rows into bins, and keep the (bin, cell, eps pick)
+    groups as the curriculum timeline."""
     k = len(names)
     out: dict = {"width": w, "episodes": n, "last_index": -1 if last is None else last, "bin": [], "count": []}
     for o in OUTCOMES:
         out[o] = []
     ret_sum, stage, comp_sum, comp_n = [], [], [[] for _ in names], [[] for _ in names]
+    timestep, wall = [], []
     timeline: dict = {"bin": [], "cell": [], "eps_pick": [], "count": []}
     for r in rows:
         bin_ = r[0]
@@ -176,6 +208,8 @@ def _merge(rows, names: list[str], w: int, n: int, last: int | None, eps_of) -> 
                 out[o].append(0)
             ret_sum.append(0.0)
             stage.append(0)
+            timestep.append(0)
+            wall.append(0.0)
             for j in range(k):
                 comp_sum[j].append(0.0)
                 comp_n[j].append(0)
@@ -187,6 +221,8 @@ def _merge(rows, names: list[str], w: int, n: int, last: int | None, eps_of) -> 
         for j in range(k):
             comp_sum[j][-1] += r[10 + j] or 0.0
             comp_n[j][-1] += r[10 + k + j] or 0
+        timestep[-1] = max(timestep[-1], int(r[10 + 2 * k] or 0))
+        wall[-1] = max(wall[-1], float(r[11 + 2 * k] or 0.0))
     out["ret"] = [round(t / c, 4) for t, c in zip(ret_sum, out["count"], strict=True)]
     out["stage"] = stage
     out["eps"] = [round(eps_of(st), 4) for st in stage]
@@ -195,4 +231,7 @@ def _merge(rows, names: list[str], w: int, n: int, last: int | None, eps_of) -> 
         for j, name in enumerate(names)
     }
     out["timeline"] = timeline
+    out["timestep"] = timestep
+    out["wall"] = [round(t, 2) for t in wall]
+    out["stage_offsets"] = {str(st): round(off, 2) for st, off in offsets.items()}
     return out

@@ -174,6 +174,9 @@ class SeriesView(BaseModel):
     eps: list[float]
     components: dict[str, list[float | None]] = Field(description="mean of every reward component per bin")
     timeline: SeriesTimeline
+    timestep: list[int] = Field(description="env timesteps done at the end of each bin (the timestep axis)")
+    wall: list[float] = Field(description="training seconds at the end of each bin, stages end to end (wall axis)")
+    stage_offsets: dict[str, float] = Field(description="where each stage starts on the wall axis, s")
     marks: list[StageMark] = Field(description="every started stage: where it begins, its proposal, new reward?")
 
 

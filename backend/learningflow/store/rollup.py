@@ -1,8 +1,9 @@
 """Episode rollups: per run, sums over blocks of WIDTH consecutive episodes, kept up to date as episodes are
 written, so the chart series of long runs read one row per block instead of every episode.
 
-A block holds counts per outcome, the sum of returns and of every reward component, and the episodes per
-curriculum cell and eps pick; they merge exactly into any wider bin (a multiple of WIDTH).
+A block holds counts per outcome, the sum of returns and of every reward component, the episodes per
+curriculum cell and eps pick, the largest timestep and, per stage, the largest wall time since the stage
+started (the charts' timestep and wall-time axes); they merge exactly into any wider bin (a multiple of WIDTH).
 """
 
 from __future__ import annotations
@@ -42,8 +43,9 @@ def add(session: Session, run_id: int, episodes: Iterable) -> None:
     }
     for block, rows in by_block.items():
         row = existing.get(block) or EpisodeRollup(run_id=run_id, block=block, sums={})
-        sums = {k: dict(v) for k, v in (row.sums or {}).items()}
+        sums = {k: dict(v) if isinstance(v, dict) else v for k, v in (row.sums or {}).items()}
         total, n, cells = sums.setdefault("sum", {}), sums.setdefault("n", {}), sums.setdefault("cells", {})
+        wall = sums.setdefault("wall", {})
         for e in rows:
             row.count += 1
             if e.outcome in OUTCOMES:
@@ -55,6 +57,9 @@ def add(session: Session, run_id: int, episodes: Iterable) -> None:
                 n[name] = n.get(name, 0) + 1
             key = cell_key(e.cell, e.eps_pick)
             cells[key] = cells.get(key, 0) + 1
+            sums["tmax"] = max(sums.get("tmax", 0), int(e.timestep))
+            stage = str(e.stage_index)
+            wall[stage] = max(wall.get(stage, 0.0), float(e.wall_time))
         row.sums = sums
         session.add(row)
 
@@ -74,6 +79,11 @@ def rebuild_from(session: Session, run_id: int, first_index: int = 0) -> None:
         add(session, run_id, list(rows))
         session.flush()
         start += step
+
+
+def current(sums: dict) -> bool:
+    """A block written with every field the series read (older blocks lack the axis fields)."""
+    return "tmax" in sums and "wall" in sums
 
 
 def covered(session: Session, run_id: int) -> int:

@@ -6,8 +6,10 @@
   const series = JSON.parse(dataEl.textContent);
   const runs = JSON.parse(document.getElementById("compare-runs").textContent);
   const C = window.LFCharts;
-  C.overlay(runs.map((r) => ({ name: `#${r.id} ${r.name}`, series: series[r.id] })),
+  const draw = () => C.overlay(runs.map((r) => ({ name: `#${r.id} ${r.name}`, series: series[r.id] })),
     { success: "compare-success", collision: "compare-collision", ret: "compare-return" });
+  C.bindAxis(document.getElementById("x-axis"), draw);
+  draw();
   for (const r of runs) {
     const row = document.querySelector(`#compare-table tr[data-run-id="${r.id}"]`);
     const rates = C.recentRates(series[r.id], 100);

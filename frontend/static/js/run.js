@@ -261,6 +261,7 @@
     window.LFCharts.setWindow(Number(smoothing.value));
     drawNow();
   });
+  window.LFCharts.bindAxis($("x-axis"), drawNow);
   setState({});
   drawNow(); // the stored series at once, without the live debounce
   connect();
