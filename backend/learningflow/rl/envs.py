@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import multiprocessing
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -16,6 +17,16 @@ from learningflow.rl.reward_errors import RaiseRewardErrors, ReportRewardErrors
 from learningflow.sim.curriculum import CurriculumCell
 
 ENV_MEMORY_MB = 1024  # address space an isolated env process may add to what it maps after start-up
+
+
+# Imported once by the forkserver, so each env or evaluation process forks with them loaded (about 40 ms
+# to start instead of 1.7 s of imports per process, every stage).
+FORKSERVER_PRELOAD = ["learningflow.rl.envs", "learningflow.rl.algorithms", "learningflow.sim.scenarios"]
+
+
+def preload_forkserver() -> None:
+    """Set the forkserver's preloaded modules (effective until it starts; harmless afterwards)."""
+    multiprocessing.set_forkserver_preload(FORKSERVER_PRELOAD)
 
 
 def default_n_envs() -> int:
@@ -106,6 +117,10 @@ def build_vec_env(
         )
         for i in range(n)
     ]
-    vec = DummyVecEnv(factories) if n == 1 and not isolated else SubprocVecEnv(factories, start_method="forkserver")
+    if n == 1 and not isolated:
+        vec = DummyVecEnv(factories)
+    else:
+        preload_forkserver()
+        vec = SubprocVecEnv(factories, start_method="forkserver")
     vec.seed(seed)
     return RaiseRewardErrors(vec)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from learningflow.rl.actions import ACTION_WRAPPERS
 from learningflow.rl.checkpoint import read_checkpoint
+from learningflow.rl.envs import preload_forkserver
 from learningflow.sim.curriculum import DENSITIES, CurriculumCell
 from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
@@ -141,6 +142,7 @@ def evaluate_matrix(
     ckpt = read_checkpoint(Path(checkpoint))  # a bad file fails here, before any process starts
     jobs = matrix_jobs(checkpoint, scenarios, densities, episodes, env_config)
     start = time.monotonic()
+    preload_forkserver()
     ctx = multiprocessing.get_context("forkserver")
     with ProcessPoolExecutor(max_workers=min(processes or len(jobs), len(jobs)), mp_context=ctx) as pool:
         cells = [f.result() for f in [pool.submit(evaluate_cell, **job) for job in jobs]]
