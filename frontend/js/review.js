@@ -63,6 +63,35 @@ function readOnlyPython(label) {
   ];
 }
 
+// CodeMirror measures line heights only while an editor is inside the window; one created below the fold keeps its
+// 14 px estimate until it is scrolled to, so its gutter (line numbers, change markers) drifts from the 18 px lines
+// in screenshots and prints, and for a frame when it scrolls in. Moved into the window by a transform (which keeps
+// its place in the layout: nothing around it moves) and hidden, it is measured at once, then put back.
+// Returns the function that puts the element back (also called on destroy, should that come first).
+function measureNow(element, views) {
+  const rect = element.getBoundingClientRect();
+  const win = element.ownerDocument.defaultView || window;
+  if (rect.height === 0 || (rect.top < win.innerHeight && rect.bottom > 0)) return () => {}; // hidden, or in view
+  const before = { transform: element.style.transform, visibility: element.style.visibility };
+  let left = views.length;
+  const restore = () => {
+    if (left === -1) return;
+    left = -1;
+    Object.assign(element.style, before);
+  };
+  element.style.transform = `translateY(${-rect.top}px)`;
+  element.style.visibility = "hidden";
+  for (const view of views) {
+    view.requestMeasure({
+      read() { return null; },
+      write() {
+        if (left > 0 && --left === 0) restore();
+      },
+    });
+  }
+  return restore;
+}
+
 function collapseOption(value) {
   if (!value) return undefined;
   if (value === true) return { margin: 3, minSize: 4 };
@@ -88,9 +117,11 @@ function mergeView(element, opts = {}) {
     collapseUnchanged: collapseOption(opts.collapseUnchanged),
   });
   view.dom.classList.add("lf-merge-view");
+  const restore = measureNow(element, [view.a, view.b]);
   return {
     view,
     destroy() {
+      restore();
       view.destroy();
     },
   };
@@ -117,9 +148,11 @@ function unifiedView(element, opts = {}) {
     }),
   });
   view.dom.classList.add("lf-unified-view");
+  const restore = measureNow(element, [view]);
   return {
     view,
     destroy() {
+      restore();
       view.destroy();
     },
   };

@@ -169,3 +169,28 @@ def test_narrow_screen_candidates_ranking_and_keyboard_approve(browser, sqlite_s
     assert sqlite_stack.run(run_id)["decisions"][0]["action"] == "approve"
     sqlite_stack.wait_state(run_id, "done", timeout=180)
     assert errors == []
+
+
+GUTTER_OFFSETS = """(sel) => [...document.querySelectorAll(sel + ' .cm-editor')].flatMap((ed) => {
+  const lines = [...ed.querySelectorAll('.cm-content .cm-line')];
+  return [...ed.querySelectorAll('.cm-lineNumbers .cm-gutterElement')]
+    .filter((n) => Number(n.textContent) > 0 && lines[Number(n.textContent) - 1])
+    .map((n) => n.getBoundingClientRect().top - lines[Number(n.textContent) - 1].getBoundingClientRect().top);
+})"""
+
+
+def test_line_numbers_line_up_with_the_code_below_the_fold(browser, sqlite_stack):
+    """CodeMirror measures only editors in the window: the diff below the fold is measured at creation anyway."""
+    run_id = new_run(sqlite_stack)
+    page, errors = open_run(browser, sqlite_stack, run_id, width=1280)
+    page.wait_for_selector("#reward-diff .cm-editor .cm-line")
+    assert page.evaluate("document.querySelector('#reward-diff').getBoundingClientRect().top") > 900  # below
+    page.wait_for_function("document.querySelector('#reward-diff').style.visibility !== 'hidden'")
+    offsets = page.evaluate(GUTTER_OFFSETS, "#reward-diff")
+    assert len(offsets) >= 20 and max(map(abs, offsets)) <= 1, offsets  # not 4 px more per line (14 vs 18 px)
+    assert page.evaluate("document.querySelector('#reward-diff').style.transform") == ""
+    page.locator("#toggle-diff").click()  # the unified view, created while in view
+    expect(page.locator("#reward-diff .lf-unified-view")).to_be_visible()
+    offsets = page.evaluate(GUTTER_OFFSETS, "#reward-diff")
+    assert offsets and max(map(abs, offsets)) <= 1, offsets
+    assert errors == []
