@@ -192,6 +192,7 @@ function editor(element, opts = {}) {
     state: EditorState.create({ doc: asText(opts.doc, "doc"), extensions }),
   });
   view.dom.classList.add("lf-editor");
+  const restore = measureNow(element, [view]);
   return {
     view,
     getValue() {
@@ -209,6 +210,7 @@ function editor(element, opts = {}) {
       view.focus();
     },
     destroy() {
+      restore();
       view.destroy();
     },
   };

@@ -193,4 +193,13 @@ def test_line_numbers_line_up_with_the_code_below_the_fold(browser, sqlite_stack
     expect(page.locator("#reward-diff .lf-unified-view")).to_be_visible()
     offsets = page.evaluate(GUTTER_OFFSETS, "#reward-diff")
     assert offsets and max(map(abs, offsets)) <= 1, offsets
+    # A 40-line reward in the editor, as a reviewer pastes one in.
+    page.locator("body").press("e")
+    expect(page.locator("#editor .cm-content")).to_be_visible()
+    body = "".join(f"    term_{i} = 0.01 * state.progress\n" for i in range(37))
+    page.evaluate("code => LFProposal.editor().setValue(code)", f"def reward(state):\n{body}    return 0.0, {{}}\n")
+    page.locator("#editor").scroll_into_view_if_needed()
+    page.wait_for_function("document.querySelectorAll('#editor .cm-lineNumbers .cm-gutterElement').length > 20")
+    offsets = page.evaluate(GUTTER_OFFSETS, "#editor")
+    assert len(offsets) >= 20 and max(map(abs, offsets)) <= 1, offsets
     assert errors == []
