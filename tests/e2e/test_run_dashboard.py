@@ -18,7 +18,8 @@ pytestmark = pytest.mark.browser
 
 
 def test_policy_change_then_pause_and_resume_at_stage_boundary(browser, sqlite_stack):
-    run_id = new_run(sqlite_stack, total_episodes=8, stage_episodes=4)
+    # Stages long enough (a few seconds each with today's env speed) that the pause lands in the first one.
+    run_id = new_run(sqlite_stack, total_episodes=40, stage_episodes=20)
     page, errors = open_run(browser, sqlite_stack, run_id)
 
     # Switching the living run to fully automatic approves the pending proposal at once.
@@ -35,7 +36,7 @@ def test_policy_change_then_pause_and_resume_at_stage_boundary(browser, sqlite_s
         expect(page.locator("#run-control")).to_contain_text("pause requested")
     expect(page.locator("#run-state")).to_have_text("paused", timeout=180_000)
     paused = sqlite_stack.run(run_id)
-    assert paused["episodes_done"] == 4  # exactly one stage: the pause waited for its boundary
+    assert paused["episodes_done"] == 20  # exactly one stage: the pause waited for its boundary
     time.sleep(3)
     assert sqlite_stack.run(run_id)["episodes_done"] == paused["episodes_done"]  # nothing trains while paused
     expect(page.locator("#resume")).to_be_enabled()
@@ -46,8 +47,8 @@ def test_policy_change_then_pause_and_resume_at_stage_boundary(browser, sqlite_s
     page.locator("#resume").click()
     expect(page.locator("#run-state")).not_to_have_text("paused", timeout=30_000)
     expect(page.locator("#run-state")).to_have_text("done", timeout=240_000)
-    expect(page.locator("#episode-count")).to_have_text("8", timeout=30_000)
-    expect(page.locator("#budget-progress")).to_have_attribute("value", "8")
+    expect(page.locator("#episode-count")).to_have_text("40", timeout=30_000)
+    expect(page.locator("#budget-progress")).to_have_attribute("value", "40")
     expect(page.locator("#audit")).to_contain_text("pause")
     expect(page.locator("#audit")).to_contain_text("resume")
     expect(page.locator("#pause")).to_be_disabled()
