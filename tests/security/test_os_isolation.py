@@ -166,6 +166,20 @@ def test_training_env_process_refuses_escapes_and_the_worker_survives(listener, 
     assert os.getpid()  # still here: SIGTERM to the parent was refused
 
 
+def test_training_env_process_stops_a_reward_call_that_spins():
+    factory = UncheckedEnvFactory(
+        "merging", reward_code("while True:\n    pass"), "low/normal", 0.0, 0, "ppo", isolate=True
+    )
+    vec = RaiseRewardErrors(SubprocVecEnv([factory], start_method="forkserver"))
+    try:
+        vec.reset()
+        with pytest.raises(RewardRuntimeError, match="used more than 2 s of CPU in one call"):
+            vec.step(np.array([[4, 4, 1]]))
+        vec.reset()  # the env process is still there and answers
+    finally:
+        vec.close()
+
+
 def test_switch_is_checked_and_off_keeps_one_env_in_process(monkeypatch):
     from learningflow.reward.isolation import enabled
     from learningflow.rl.envs import build_vec_env

@@ -1,11 +1,12 @@
 """Added cost of the operating-system layer (reward/isolation.py) per env step, for `bench sandbox`.
 
-The layer costs nothing in Python; it costs the kernel a little on every system call (the seccomp
-filter runs) and on every path opened (Landlock's check). So the figure is built from two measured
-terms: `os_isolation_overhead_us` = system calls per env step (counted with strace over STEPS
-steps of merging with a reward program, minus the start-up alone) x the added ns per system call
-(getppid timed in one process before and after `isolate()`, best of ROUNDS), plus paths opened per
-step x the added ns per open(). An end-to-end A/B figure is printed beside it: two env processes
+The layer costs the kernel a little on every system call (the seccomp filter runs) and on every path
+opened (Landlock's check), and adds two system calls per reward call (the CPU timer of `CpuLimited`).
+So the figure is built from measured terms: `os_isolation_overhead_us` = system calls per env step
+(counted with strace over COUNT_STEPS steps of merging with a reward program, minus the start-up
+alone) x the added ns per system call (getppid timed in one process before and after `isolate()`,
+best of 5 batches), plus paths opened per step x the added ns per open(), plus the timer's two
+calls at the isolated cost. An end-to-end A/B figure is printed beside it: two env processes
 with identical work take turns, ROUNDS turns, then one isolates and the other (the control) does
 not, ROUNDS more; (A after - A before) - (B after - B before) on medians. On a shared 2-core VM
 that one is noise of +-100 us around a 3.5 ms step, far above the 5 us target: read it as a check
@@ -29,6 +30,7 @@ SYSCALLS = 20_000
 OPENS = 2_000
 COUNT_STEPS = 200
 MODULE = "learningflow.cli.bench_isolation"
+TIMER_CALLS = 2  # system calls CpuLimited adds per reward call (one reward call per env step)
 CELL = "low/normal"
 
 
@@ -171,7 +173,8 @@ def measure() -> dict:
         calls, opens = counted
         out["os_isolation_syscalls_per_step"] = round(calls, 1)
         out["os_isolation_opens_per_step"] = round(opens, 2)
-        out["os_isolation_overhead_us"] = round((calls * syscall_ns + opens * open_ns) / 1000, 3)
+        timer = TIMER_CALLS * syscall_after[0]  # setitimer on and off around each reward call
+        out["os_isolation_overhead_us"] = round((calls * syscall_ns + opens * open_ns + timer) / 1000, 3)
     else:  # no strace: only the end-to-end figure, noisy
         out["os_isolation_overhead_us"] = out["os_isolation_end_to_end_us"]
     return out

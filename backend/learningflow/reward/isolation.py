@@ -8,8 +8,9 @@ program (never in the trainer or the web server):
   falls back to clone, whose flags seccomp can see);
 - Landlock (the kernel's file-system sandbox, through `landlock`): read and execute anywhere,
   write only beneath the given directories (the run's own directory; none for a dry run);
-- memory: an address-space limit on top of what the process maps now (CPU time is limited by
-  the dry run itself; a training env process runs as long as its stage).
+- memory: an address-space limit on top of what the process maps now; CPU: the dry run limits
+  its whole life (RLIMIT_CPU), a training env process each reward call (`CpuLimited`), since
+  the process itself rightly runs as long as its stage.
 Both kernel features are probed when `isolate` runs; it logs what it put in place (a missing one
 as UNAVAILABLE, or refuses to go on with `require=True`), so a deployment sees what it runs with.
 """
@@ -20,9 +21,12 @@ import errno
 import logging
 import os
 import resource
+import signal
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+
+from learningflow.reward.errors import RewardRuntimeError
 
 # Imported here, before any restriction: finding libseccomp runs `ldconfig` in a child process.
 try:
@@ -160,6 +164,34 @@ def isolate(
         raise IsolationUnavailable(f"operating-system isolation incomplete: {report.summary}")
     (log.info if seccomp_on and abi else log.warning)("reward sandbox, process %d: %s", os.getpid(), report.summary)
     return report
+
+
+CALL_CPU_SECONDS = 2.0  # CPU time one reward call may use in a training env process
+
+
+class CpuLimited:
+    """A reward program whose every call may use at most `seconds` of CPU time (ITIMER_PROF).
+
+    The Python-level work budget stops long loops first; this catches what gets past it (two
+    system calls per call). Main thread only, as signals are.
+    """
+
+    def __init__(self, program, seconds: float = CALL_CPU_SECONDS) -> None:
+        self.program, self.seconds = program, seconds
+        signal.signal(signal.SIGPROF, self._expired)
+
+    def _expired(self, signum, frame) -> None:
+        raise RewardRuntimeError(
+            f"reward code used more than {self.seconds:g} s of CPU in one call; a reward must be a quick "
+            "computation over the state (no long loops)"
+        )
+
+    def __call__(self, state):
+        signal.setitimer(signal.ITIMER_PROF, self.seconds)
+        try:
+            return self.program(state)
+        finally:
+            signal.setitimer(signal.ITIMER_PROF, 0)
 
 
 def refusal_hint(exc: BaseException) -> str:

@@ -70,7 +70,12 @@ class EnvFactory:
             # the learner's core, where they queue until rebalanced; one core each keeps the step parallel.
             os.sched_setaffinity(0, {self.cpu})
 
-        env = make_env(self.scenario, reward_fn=self.reward_fn(), config=dict(self.env_config) or None)
+        reward_fn = self.reward_fn()
+        if self.isolate and reward_fn is not None:
+            from learningflow.reward.isolation import CpuLimited
+
+            reward_fn = CpuLimited(reward_fn)
+        env = make_env(self.scenario, reward_fn=reward_fn, config=dict(self.env_config) or None)
         pool = [CurriculumCell.parse_key(k) for k in self.pool] or None
         env = EpsGreedyCurriculum(env, CurriculumCell.parse_key(self.cell), self.eps, seed=self.seed, pool=pool)
         wrapper = ACTION_WRAPPERS[self.algorithm]
