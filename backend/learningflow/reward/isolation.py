@@ -12,7 +12,7 @@ program (never in the trainer or the web server):
   its whole life (RLIMIT_CPU), a training env process each reward call (`CpuLimited`), since
   the process itself rightly runs as long as its stage.
 Both kernel features are probed when `isolate` runs; it logs what it put in place (a missing one
-as UNAVAILABLE, or refuses to go on with `require=True`), so a deployment sees what it runs with.
+as UNAVAILABLE, a warning), so a deployment sees what it runs with.
 """
 
 from __future__ import annotations
@@ -68,10 +68,6 @@ class IsolationReport:
         if self.memory_mb is not None:
             parts.append(f"address space +{self.memory_mb} MB")
         return "; ".join(parts)
-
-
-class IsolationUnavailable(RuntimeError):
-    """`require=True` and the kernel lacks seccomp or Landlock."""
 
 
 def enabled() -> bool:
@@ -143,9 +139,7 @@ def _limit_memory(memory_mb: int) -> None:
     resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
 
 
-def isolate(
-    writable: Sequence[str | Path] = (), memory_mb: int | None = None, require: bool = False
-) -> IsolationReport:
+def isolate(writable: Sequence[str | Path] = (), memory_mb: int | None = None) -> IsolationReport:
     """Restrict this process for the rest of its life (irreversible: call it after start-up).
 
     Landlock goes first: its rules are built with open() calls the filter would not mind, but
@@ -160,8 +154,6 @@ def isolate(
     abi = _landlock(paths)
     seccomp_on = _seccomp()
     report = IsolationReport(seccomp_on, abi, tuple(map(str, paths)), memory_mb)
-    if require and not (seccomp_on and abi):
-        raise IsolationUnavailable(f"operating-system isolation incomplete: {report.summary}")
     (log.info if seccomp_on and abi else log.warning)("reward sandbox, process %d: %s", os.getpid(), report.summary)
     return report
 
