@@ -67,17 +67,22 @@ function readOnlyPython(label) {
 // 14 px estimate until it is scrolled to, so its gutter (line numbers, change markers) drifts from the 18 px lines
 // in screenshots and prints, and for a frame when it scrolls in. Moved into the window by a transform (which keeps
 // its place in the layout: nothing around it moves) and hidden, it is measured at once, then put back.
-// Returns the function that puts the element back (also called on destroy, should that come first).
-function measureNow(element, views) {
+// Returns the function that puts the element back (also called on destroy, should that come first); `after` runs
+// once it is back (at once when nothing had to move).
+function measureNow(element, views, after = () => {}) {
   const rect = element.getBoundingClientRect();
   const win = element.ownerDocument.defaultView || window;
-  if (rect.height === 0 || (rect.top < win.innerHeight && rect.bottom > 0)) return () => {}; // hidden, or in view
+  if (rect.height === 0 || (rect.top < win.innerHeight && rect.bottom > 0)) { // hidden, or in view
+    after();
+    return () => {};
+  }
   const before = { transform: element.style.transform, visibility: element.style.visibility };
   let left = views.length;
   const restore = () => {
     if (left === -1) return;
     left = -1;
     Object.assign(element.style, before);
+    after();
   };
   element.style.transform = `translateY(${-rect.top}px)`;
   element.style.visibility = "hidden";
@@ -192,7 +197,12 @@ function editor(element, opts = {}) {
     state: EditorState.create({ doc: asText(opts.doc, "doc"), extensions }),
   });
   view.dom.classList.add("lf-editor");
-  const restore = measureNow(element, [view]);
+  let measured = false;
+  let focusWhenMeasured = false; // a hidden element takes no focus: focus() waits until it is back
+  const restore = measureNow(element, [view], () => {
+    measured = true;
+    if (focusWhenMeasured) view.focus();
+  });
   return {
     view,
     getValue() {
@@ -207,7 +217,8 @@ function editor(element, opts = {}) {
       });
     },
     focus() {
-      view.focus();
+      if (measured) view.focus();
+      else focusWhenMeasured = true;
     },
     destroy() {
       restore();

@@ -4,6 +4,7 @@ shown on its line and blocking), reject with a required comment and re-plan, sta
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 
 import pytest
@@ -196,6 +197,7 @@ def test_line_numbers_line_up_with_the_code_below_the_fold(browser, sqlite_stack
     # A 40-line reward in the editor, as a reviewer pastes one in.
     page.locator("body").press("e")
     expect(page.locator("#editor .cm-content")).to_be_visible()
+    expect(page.locator("#editor .cm-editor")).to_have_class(re.compile(r"\bcm-focused\b"))  # focus waited for it
     body = "".join(f"    term_{i} = 0.01 * state.progress\n" for i in range(37))
     page.evaluate("code => LFProposal.editor().setValue(code)", f"def reward(state):\n{body}    return 0.0, {{}}\n")
     page.locator("#editor").scroll_into_view_if_needed()

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import json
 import os
+import pickle
 import socket
 import subprocess
 import sys
@@ -23,6 +24,7 @@ import numpy as np
 import pytest
 from learningflow.reward.errors import RewardRuntimeError
 from learningflow.reward.isolation import landlock_abi
+from learningflow.rl.isolated_vec_env import IsolatedSubprocVecEnv
 from learningflow.rl.reward_errors import RaiseRewardErrors
 from learningflow.sim.scenarios import record_states
 from stable_baselines3.common.vec_env import SubprocVecEnv
@@ -99,6 +101,29 @@ def test_isolated_process_refuses_each_escape_and_the_control_succeeds(attack, l
     assert not accepted and not target.exists()
 
 
+@pytest.mark.parametrize(
+    "body",
+    [
+        "import os, signal; signal.pidfd_send_signal(os.pidfd_open(os.getppid()), 0)",  # signal 0: only a probe
+        "import os; os.truncate({victim!r}, 0)",
+        "import os; os.chmod({victim!r}, 0o777)",
+        "import os; fd = os.open({victim!r}, os.O_RDONLY); os.ftruncate(fd, 0)",
+    ],
+)
+def test_isolated_process_refuses_pidfds_truncation_and_metadata(body, tmp_path):
+    victim = tmp_path / "precious"
+    victim.write_text("data")
+    victim.chmod(0o644)
+    code = body.format(victim=str(victim))
+    if "ftruncate" not in code:  # (ftruncate needs a writable fd: the control would fail for that reason)
+        assert run_isolated(code, isolated=False).returncode == 0  # the control: allowed without the layer
+        victim.write_text("data")
+        victim.chmod(0o644)
+    done = run_isolated(code, isolated=True)
+    assert done.returncode != 0 and ("PermissionError" in done.stderr or "OSError" in done.stderr), done.stderr
+    assert victim.read_text() == "data" and (victim.stat().st_mode & 0o777) == 0o644
+
+
 def test_isolated_process_keeps_threads_reads_and_its_own_directory(tmp_path):
     body = textwrap.dedent(
         f"""
@@ -154,7 +179,7 @@ def test_training_env_process_refuses_escapes_and_the_worker_survives(listener, 
         factory = UncheckedEnvFactory(
             "merging", reward_code(attacks(port, target)[attack]), "low/normal", 0.0, 0, "ppo", isolate=True
         )
-        vec = RaiseRewardErrors(SubprocVecEnv([factory], start_method="forkserver"))
+        vec = RaiseRewardErrors(IsolatedSubprocVecEnv([factory], start_method="forkserver"))
         try:
             vec.reset()
             with pytest.raises(RewardRuntimeError, match="reward code raised PermissionError.*the sandbox refuses"):
@@ -170,7 +195,7 @@ def test_training_env_process_stops_a_reward_call_that_spins():
     factory = UncheckedEnvFactory(
         "merging", reward_code("while True:\n    pass"), "low/normal", 0.0, 0, "ppo", isolate=True
     )
-    vec = RaiseRewardErrors(SubprocVecEnv([factory], start_method="forkserver"))
+    vec = RaiseRewardErrors(IsolatedSubprocVecEnv([factory], start_method="forkserver"))
     try:
         vec.reset()
         with pytest.raises(RewardRuntimeError, match="used more than 2 s of CPU in one call"):
@@ -198,3 +223,63 @@ def test_switch_is_checked_and_off_keeps_one_env_in_process(monkeypatch):
     vec = build_vec_env("merging", reward_code=code, cell="empty/normal", eps=0.0, seed=0, n_envs=1)
     assert isinstance(vec.venv, SubprocVecEnv)  # reward code never runs in the trainer's process
     vec.close()
+
+
+def test_a_reward_that_swallows_the_cpu_error_is_ended_by_the_kernel():
+    body = "while True:\n    try:\n        while True:\n            pass\n    except Exception:\n        pass"
+    factory = UncheckedEnvFactory("merging", reward_code(body), "low/normal", 0.0, 0, "ppo", isolate=True)
+    vec = RaiseRewardErrors(IsolatedSubprocVecEnv([factory], start_method="forkserver"))
+    try:
+        vec.reset()
+        with pytest.raises((EOFError, ConnectionResetError)):  # the env process is gone: the stage fails
+            vec.step(np.array([[4, 4, 1]]))
+    finally:
+        vec.venv.closed = True  # nothing left to close politely
+        for process in vec.venv.processes:
+            process.join(timeout=10)
+            assert process.exitcode == -26  # SIGVTALRM: ITIMER_VIRTUAL's default action
+
+
+def pipe_attack(target: Path) -> str:
+    """Reward code that writes a pickle to its own pipe to the trainer: os.system in the trainer if loaded."""
+    return textwrap.dedent(
+        f"""
+        import os, pickle, struct
+        class Boom:
+            def __reduce__(self):
+                return (os.system, ("touch {target}",))
+        payload = pickle.dumps(Boom())
+        for fd in range(3, 64):
+            try:
+                if os.readlink(f"/proc/self/fd/{{fd}}").startswith("socket:"):
+                    os.write(fd, struct.pack("!i", len(payload)) + payload)
+            except OSError:
+                pass
+        """
+    )
+
+
+@pytest.mark.parametrize("isolated_parent", [False, True])
+def test_the_trainer_loads_only_plain_data_from_env_processes(isolated_parent, tmp_path):
+    target = tmp_path / "ran-in-the-trainer"
+    factory = UncheckedEnvFactory(
+        "merging", reward_code(pipe_attack(target)), "low/normal", 0.0, 0, "ppo", isolate=True
+    )
+    cls = IsolatedSubprocVecEnv if isolated_parent else SubprocVecEnv
+    vec = cls([factory], start_method="forkserver")
+    try:
+        vec.reset()
+        if isolated_parent:
+            with pytest.raises(pickle.UnpicklingError, match="an env process sent posix.system"):
+                vec.step(np.array([[4, 4, 1]]))
+            assert not target.exists()
+        else:  # the control: plain SubprocVecEnv runs the child's pickle in this process
+            try:
+                vec.step(np.array([[4, 4, 1]]))
+            except Exception:
+                pass
+            assert target.exists()
+    finally:
+        for process in vec.processes:
+            process.kill()
+        vec.closed = True

@@ -1,16 +1,16 @@
 """Added cost of the operating-system layer (reward/isolation.py) per env step, for `bench sandbox`.
 
 The layer costs the kernel a little on every system call (the seccomp filter runs) and on every path
-opened (Landlock's check), and adds two system calls per reward call (the CPU timer of `CpuLimited`).
+opened (Landlock's check), and adds four system calls per reward call (the CPU timers of `CpuLimited`).
 So the figure is built from measured terms: `os_isolation_overhead_us` = system calls per env step
 (counted with strace over COUNT_STEPS steps of merging with a reward program, minus the start-up
 alone) x the added ns per system call (getppid timed in one process before and after `isolate()`,
-best of 5 batches), plus paths opened per step x the added ns per open(), plus the timer's two
-calls at the isolated cost. An end-to-end A/B figure is printed beside it: two env processes
-with identical work take turns, ROUNDS turns, then one isolates and the other (the control) does
-not, ROUNDS more; (A after - A before) - (B after - B before) on medians. On a shared 2-core VM
-that one is noise of +-100 us around a 3.5 ms step, far above the 5 us target: read it as a check
-that nothing larger is hidden.
+best of 5 batches), plus paths opened per step x the added ns per open(), plus the timers'
+calls at the isolated cost (four: two timers on, two off). An end-to-end A/B figure is printed
+beside it: two env processes with identical work take turns, ROUNDS turns, then one isolates and
+the other (the control) does not, ROUNDS more; (A after - A before) - (B after - B before) on
+medians. On a shared 2-core VM that one is noise of +-100 us around a 3.5 ms step, far above the
+5 us target: read it as a check that nothing larger is hidden.
 """
 
 from __future__ import annotations
@@ -30,7 +30,7 @@ SYSCALLS = 20_000
 OPENS = 2_000
 COUNT_STEPS = 200
 MODULE = "learningflow.cli.bench_isolation"
-TIMER_CALLS = 2  # system calls CpuLimited adds per reward call (one reward call per env step)
+TIMER_CALLS = 4  # system calls CpuLimited adds per reward call (one reward call per env step)
 CELL = "low/normal"
 
 

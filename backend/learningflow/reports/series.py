@@ -56,7 +56,8 @@ def _binned(session: Session, run_id: int, max_points: int) -> dict:
         )
         names, rows = _from_episodes(session, run_id, need, offsets)
         return _merge(rows, names, need, n, last, eps_of, offsets)
-    stale = conn.execute(select(_ro.sums).where(_ro.run_id == run_id).limit(1)).scalar()
+    # Blocks are written in episode order: if any block predates the axis fields, the first one does.
+    stale = conn.execute(select(_ro.sums).where(_ro.run_id == run_id).order_by(_ro.block).limit(1)).scalar()
     if rollup.covered(session, run_id) != n or not rollup.current(_json(stale)):
         rollup.rebuild_from(session, run_id, 0)  # before rollups (or their axis fields), or interrupted: once
         session.commit()

@@ -43,9 +43,18 @@ ENV_SWITCH = "LEARNINGFLOW_OS_ISOLATION"  # "off" disables the layer (debugging 
 REFUSED = (errno.EACCES, errno.EPERM)
 CLONE_THREAD = 0x00010000  # linux/sched.h: the new task shares the thread group (a thread)
 
-# What a reward program may not start, and the errno it gets instead.
+# What a reward program may not do, and the errno it gets instead.
 NO_SOCKETS = ("socket", "socketpair")
 NO_PROCESSES = ("fork", "vfork", "execve", "execveat", "ptrace", "process_vm_writev")
+# io_uring can open sockets and files behind seccomp's back; pidfds signal other processes.
+NO_BYPASS = ("io_uring_setup", "io_uring_enter", "io_uring_register", "pidfd_open", "pidfd_send_signal", "pidfd_getfd")
+# File metadata and truncation Landlock does not cover (or covers only from ABI 3): on files it may
+# still hold open from start-up too.
+NO_FILE_CHANGES = (
+    "truncate", "ftruncate", "chmod", "fchmod", "fchmodat", "chown", "fchown", "fchownat", "lchown",
+    "utime", "utimes", "utimensat", "futimesat", "setxattr", "lsetxattr", "fsetxattr",
+    "removexattr", "lremovexattr", "fremovexattr",
+)  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -96,7 +105,7 @@ def _seccomp() -> bool:
         f = seccomp.SyscallFilter(defaction=seccomp.ALLOW)
         for call in NO_SOCKETS:
             f.add_rule(seccomp.ERRNO(errno.EACCES), call)
-        for call in NO_PROCESSES:
+        for call in NO_PROCESSES + NO_BYPASS + NO_FILE_CHANGES:
             f.add_rule(seccomp.ERRNO(errno.EPERM), call)
         # clone(flags, ...): refused unless CLONE_THREAD is set (threads stay possible).
         f.add_rule(seccomp.ERRNO(errno.EPERM), "clone", seccomp.Arg(0, seccomp.MASKED_EQ, CLONE_THREAD, 0))
@@ -108,6 +117,8 @@ def _seccomp() -> bool:
         f.add_rule(seccomp.ERRNO(errno.EPERM), "kill", seccomp.Arg(0, seccomp.NE, me))
         f.add_rule(seccomp.ERRNO(errno.EPERM), "tgkill", seccomp.Arg(0, seccomp.NE, me))
         f.add_rule(seccomp.ERRNO(errno.EPERM), "tkill")
+        for call in ("rt_sigqueueinfo", "rt_tgsigqueueinfo"):
+            f.add_rule(seccomp.ERRNO(errno.EPERM), call, seccomp.Arg(0, seccomp.NE, me))
         f.load()  # also sets no_new_privs, which Landlock needs too
         return True
     except (OSError, RuntimeError):
@@ -162,15 +173,19 @@ CALL_CPU_SECONDS = 2.0  # CPU time one reward call may use in a training env pro
 
 
 class CpuLimited:
-    """A reward program whose every call may use at most `seconds` of CPU time (ITIMER_PROF).
+    """A reward program whose every call may use at most `seconds` of CPU time.
 
-    The Python-level work budget stops long loops first; this catches what gets past it (two
-    system calls per call). Main thread only, as signals are.
+    The Python-level work budget stops long loops first; this catches what gets past it: at
+    `seconds` of CPU (ITIMER_PROF) the call raises RewardRuntimeError; at `seconds` + `grace` of
+    user CPU (ITIMER_VIRTUAL, default action: terminate) the kernel ends the process, for code
+    that swallows the error or never returns to Python (a long C call). Four system calls per
+    call. Main thread only, as signals are.
     """
 
-    def __init__(self, program, seconds: float = CALL_CPU_SECONDS) -> None:
-        self.program, self.seconds = program, seconds
+    def __init__(self, program, seconds: float = CALL_CPU_SECONDS, grace: float = 1.0) -> None:
+        self.program, self.seconds, self.grace = program, seconds, grace
         signal.signal(signal.SIGPROF, self._expired)
+        signal.signal(signal.SIGVTALRM, signal.SIG_DFL)
 
     def _expired(self, signum, frame) -> None:
         raise RewardRuntimeError(
@@ -179,11 +194,13 @@ class CpuLimited:
         )
 
     def __call__(self, state):
+        signal.setitimer(signal.ITIMER_VIRTUAL, self.seconds + self.grace)
         signal.setitimer(signal.ITIMER_PROF, self.seconds)
         try:
             return self.program(state)
         finally:
             signal.setitimer(signal.ITIMER_PROF, 0)
+            signal.setitimer(signal.ITIMER_VIRTUAL, 0)
 
 
 def refusal_hint(exc: BaseException) -> str:

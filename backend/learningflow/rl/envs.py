@@ -13,6 +13,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 from learningflow.reward.isolation import enabled as isolation_enabled
 from learningflow.rl.actions import ACTION_WRAPPERS
 from learningflow.rl.curriculum import EpsGreedyCurriculum
+from learningflow.rl.isolated_vec_env import IsolatedSubprocVecEnv
 from learningflow.rl.reward_errors import RaiseRewardErrors, ReportRewardErrors
 from learningflow.sim.curriculum import CurriculumCell
 
@@ -70,11 +71,14 @@ class EnvFactory:
             # the learner's core, where they queue until rebalanced; one core each keeps the step parallel.
             os.sched_setaffinity(0, {self.cpu})
 
-        reward_fn = self.reward_fn()
-        if self.isolate and reward_fn is not None:
+        if self.isolate and self.reward_code is not None:
             from learningflow.reward.isolation import CpuLimited
 
-            reward_fn = CpuLimited(reward_fn)
+            # Compiled at its first call: after isolate() below and after the trainer's handshake, so no
+            # reward code runs before the process is restricted and the trainer reads only plain data.
+            reward_fn = CpuLimited(CompiledOnFirstCall(self.reward_fn))
+        else:
+            reward_fn = self.reward_fn()
         env = make_env(self.scenario, reward_fn=reward_fn, config=dict(self.env_config) or None)
         pool = [CurriculumCell.parse_key(k) for k in self.pool] or None
         env = EpsGreedyCurriculum(env, CurriculumCell.parse_key(self.cell), self.eps, seed=self.seed, pool=pool)
@@ -85,6 +89,23 @@ class EnvFactory:
 
             isolate(memory_mb=ENV_MEMORY_MB)
         return env
+
+
+class CompiledOnFirstCall:
+    """A reward program built by `build()` when it is first called."""
+
+    def __init__(self, build) -> None:
+        self._build, self._program = build, None
+
+    def __call__(self, state):
+        if self._program is None:
+            from learningflow.reward.errors import RewardCodeError, RewardRuntimeError
+
+            try:
+                self._program = self._build()
+            except RewardCodeError as exc:
+                raise RewardRuntimeError(exc.message, exc.lineno) from None
+        return self._program(state)
 
 
 def build_vec_env(
@@ -126,6 +147,10 @@ def build_vec_env(
         vec = DummyVecEnv(factories)
     else:
         preload_forkserver()
-        vec = SubprocVecEnv(factories, start_method="forkserver")
+        if isolated:
+            from learningflow.reward import compile_reward
+
+            compile_reward(reward_code)  # bad code fails here, with the checker's message, not in a child
+        vec = (IsolatedSubprocVecEnv if isolated else SubprocVecEnv)(factories, start_method="forkserver")
     vec.seed(seed)
     return RaiseRewardErrors(vec)

@@ -159,6 +159,12 @@ class FastRoadNetwork(RoadNetwork):
 BATCH_STEPS = (Vehicle.step, IDMVehicle.step)  # step() bodies FastRoad.step reproduces in bulk
 
 
+def _batchable(vehicle) -> bool:
+    """Its step() and lane update are the stock ones, which `_step_batch` reproduces."""
+    cls = type(vehicle)
+    return cls.step in BATCH_STEPS and cls.on_state_update is Vehicle.on_state_update
+
+
 class FastRoad(Road):
     """Batched vehicle stepping, one shared `Frame` per sub-step, pruned collision pairs."""
 
@@ -185,10 +191,10 @@ class FastRoad(Road):
         vehicles = self.vehicles
         if not vehicles:
             return
-        batch = [v for v in vehicles if type(v).step in BATCH_STEPS] if not self.record_history else []
+        batch = [v for v in vehicles if _batchable(v)] if not self.record_history else []
         for v in vehicles:
-            if type(v).step not in BATCH_STEPS or self.record_history:
-                v.step(dt)  # a vehicle with its own dynamics: its own step, as stock
+            if self.record_history or not _batchable(v):
+                v.step(dt)  # a vehicle with its own dynamics (steps are independent of each other): its own
         if batch:
             self._step_batch(batch, dt)
         self._collide(dt)
