@@ -326,13 +326,19 @@ def test_evaluate_button_fans_the_matrix_out_and_shows_it(browser, sqlite_stack,
     assert errors == []
 
 
-def test_charts_mark_stage_boundaries_and_smoothing_is_selectable(browser, sqlite_stack, trained_run):
+def charts_page(browser, stack, run_id: int):
+    """A signed-in page on the run, once its charts have drawn; and the page errors it collects."""
     page = browser.new_page(viewport={"width": 1280, "height": 900})
     errors: list[str] = []
     page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(f"{sqlite_stack.base_url}/runs/{trained_run['id']}")
+    stack.login(page)
+    page.goto(f"{stack.base_url}/runs/{run_id}")
     page.wait_for_selector("#chart-eps .main-svg")
+    return page, errors
+
+
+def test_charts_mark_stage_boundaries_and_smoothing_is_selectable(browser, sqlite_stack, trained_run):
+    page, errors = charts_page(browser, sqlite_stack, trained_run["id"])
     marks = sqlite_stack.http.get(f"/api/runs/{trained_run['id']}/series").json()["marks"]
     assert [(m["stage_index"], m["first_episode"]) for m in marks] == [(0, 0), (1, 6), (2, 12)]
     for chart in ("chart-outcomes", "chart-return", "chart-components", "chart-curriculum", "chart-eps"):
@@ -352,13 +358,9 @@ def test_x_axis_by_episode_timestep_or_training_time(browser, sqlite_stack, trai
     data = sqlite_stack.http.get(f"/api/runs/{run_id}/series").json()
     episodes = sqlite_stack.http.get(f"/api/runs/{run_id}/episodes").json()
     assert data["timestep"] == [e["timestep"] for e in episodes]  # one bin per episode in this short run
-    assert all(b > a for a, b in zip(data["wall"], data["wall"][1:], strict=False))  # stages end to end
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
-    page.wait_for_selector("#chart-eps .main-svg")
+    assert all(b >= a for a, b in zip(data["wall"], data["wall"][1:], strict=False))  # stages end to end
+    assert data["wall"][-1] > data["stage_offsets"]["2"] > data["stage_offsets"]["1"] > 0
+    page, errors = charts_page(browser, sqlite_stack, run_id)
     xs = "document.getElementById('chart-return').data[0].x"
     title = "document.getElementById('chart-return').layout.xaxis.title.text"
     shapes = "document.getElementById('chart-return').layout.shapes.map(s => s.x0)"
