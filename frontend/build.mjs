@@ -30,18 +30,19 @@ await build({
 const bytes = statSync(outfile).size;
 console.log(`built ${outfile} (${(bytes / 1024).toFixed(1)} KiB)`);
 
-// plotly's basic bundle (scatter, bar, pie: all the pages draw), 1.2 MB instead of the full 4.8 MB. Its defaults
-// name plotly's CDN (map topojson, which no basic trace fetches) and its cloud (the button is switched off): both
-// are pointed at this server, so nothing a page loads can reach the internet, whatever a chart's config says.
-const OFFLINE = [
-  ["https://cdn.plot.ly/un/", "/static/build/no-topojson/"],
-  ["https://cloud.plotly.com/newchart", "/static/build/no-cloud"],
-];
+// plotly's basic bundle (scatter, bar, pie: all the pages draw), 1.2 MB instead of the full 4.8 MB. Some of its
+// config defaults are internet addresses (the map topojson base, which no basic trace fetches, and the cloud
+// server, whose button is switched off): every such default, found by its key, is pointed at this server, and the
+// build fails if any internet default is left, so nothing a page loads can reach the internet.
+const OFFLINE = { topojsonURL: "/static/build/no-topojson/", plotlyServerURL: "/static/build/no-cloud" };
 const plotly = join(outdir, "plotly-basic.min.js");
 let source = readFileSync(join(here, "node_modules", "plotly.js-basic-dist-min", "plotly-basic.min.js"), "utf8");
-for (const [from, to] of OFFLINE) {
-  if (!source.includes(from)) throw new Error(`plotly bundle no longer names ${from}: review OFFLINE in build.mjs`);
-  source = source.split(from).join(to);
+for (const [key, local] of Object.entries(OFFLINE)) {
+  const option = new RegExp(`(\\b${key}:\\{[^}]*?dflt:")[^"]*"`);
+  if (!option.test(source)) throw new Error(`plotly bundle has no default for ${key}: review OFFLINE in build.mjs`);
+  source = source.replace(option, `$1${local}"`);
 }
+const remote = source.match(/\b(\w+):\{[^}]*?dflt:"https?:[^"]*"/);
+if (remote) throw new Error(`plotly's ${remote[1]} defaults to an internet address: add it to OFFLINE in build.mjs`);
 writeFileSync(plotly, source);
 console.log(`copied ${plotly} (${(statSync(plotly).size / 1024).toFixed(1)} KiB)`);
