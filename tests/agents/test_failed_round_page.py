@@ -9,6 +9,7 @@ from playwright.sync_api import expect
 from tests.agents.test_failed_rounds_live import FAILING, ONE_STAGE
 from tests.agents.test_llm_team_live import _script, _settled, _start
 from tests.e2e.conftest import browser  # noqa: F401 (the Chromium fixture)
+from tests.support.browser import signed_in_page
 
 pytestmark = pytest.mark.browser
 
@@ -18,11 +19,7 @@ def test_the_page_offers_a_way_on_from_a_failed_round(browser, agent_stack, serv
     run_id = _start(agent_stack, **ONE_STAGE)
     failed = _settled(agent_stack, run_id)["latest_proposal"]
     assert failed["status"] == "failed"
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    agent_stack.login(page)
-    page.goto(f"{agent_stack.base_url}/runs/{run_id}")
+    page, errors = signed_in_page(browser, agent_stack, f"/runs/{run_id}")
     expect(page.locator("#failed-round")).to_contain_text("This planning round failed")
     for button in ("#replan", "#edit", "#keep-reward"):
         expect(page.locator(button)).to_be_visible()

@@ -9,15 +9,13 @@ import re
 import pytest
 from playwright.sync_api import expect
 
+from tests.support.browser import signed_in_page
+
 pytestmark = pytest.mark.browser
 
 
 def signed_in(browser, stack, username=None, password=None):
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    stack.login(page, username, password)
-    return page, errors
+    return signed_in_page(browser, stack, None, username=username, password=password)
 
 
 def test_admin_creates_a_reviewer_and_sees_settings_redacted(browser, sqlite_stack):

@@ -9,16 +9,13 @@ import pytest
 from playwright.sync_api import expect
 
 from tests.e2e.test_review_actions import shoot
+from tests.support.browser import signed_in_page
 
 pytestmark = [pytest.mark.browser, pytest.mark.slow]  # 2-3 min of training and evaluation: run with -m slow
 
 
 def test_create_an_experiment_from_the_form_and_watch_it_fill_the_table(browser, sqlite_stack):
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(sqlite_stack.base_url + "/")
+    page, errors = signed_in_page(browser, sqlite_stack, "/")
     page.click("#nav-experiments")
     expect(page.locator("h1")).to_have_text("Experiments")
 

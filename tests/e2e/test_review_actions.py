@@ -10,6 +10,8 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import expect
 
+from tests.support.browser import signed_in_page
+
 pytestmark = pytest.mark.browser
 
 SCREENSHOTS = Path(__file__).resolve().parents[2] / "docs" / "screenshots"
@@ -31,11 +33,7 @@ def new_run(stack, **fields) -> int:
 
 
 def open_run(browser, stack, run_id: int, width: int = 1280):
-    page = browser.new_page(viewport={"width": width, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    stack.login(page)
-    page.goto(f"{stack.base_url}/runs/{run_id}")
+    page, errors = signed_in_page(browser, stack, f"/runs/{run_id}", width=width)
     expect(page.locator("#proposal-status")).to_have_text("pending", timeout=60_000)
     return page, errors
 

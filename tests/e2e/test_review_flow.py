@@ -7,17 +7,13 @@ import re
 import pytest
 from playwright.sync_api import expect
 
-from tests.support.browser import click_for_response
+from tests.support.browser import click_for_response, signed_in_page
 
 pytestmark = pytest.mark.browser
 
 
 def test_create_approve_and_watch_live(browser, sqlite_stack, tmp_path):
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(sqlite_stack.base_url + "/")
+    page, errors = signed_in_page(browser, sqlite_stack, "/")
     expect(page.get_by_text("no LLM").first).to_be_visible()
 
     page.fill("input[name=name]", "browser run")

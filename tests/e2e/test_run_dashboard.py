@@ -13,6 +13,7 @@ import pytest
 from playwright.sync_api import expect
 
 from tests.e2e.test_review_actions import new_run, open_run, shoot
+from tests.support.browser import signed_in_page
 
 pytestmark = pytest.mark.browser
 
@@ -186,10 +187,7 @@ def test_html_report_renders_offline_and_pdf_has_pages(browser, sqlite_stack, tr
 
 def test_episode_replay_of_a_stage_checkpoint(browser, sqlite_stack, trained_run):
     run_id = trained_run["id"]
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
+    page, errors = signed_in_page(browser, sqlite_stack, None)
     # The worker samples one episode of every stage it trains; asking for the same one reuses it.
     sampled = sqlite_stack.wait_for(
         lambda: len(r := sqlite_stack.http.get(f"/api/runs/{run_id}/replays").json()) == 3 and r,
@@ -233,11 +231,7 @@ def second_run(sqlite_stack, trained_run):
 
 def test_compare_page_overlays_runs(browser, sqlite_stack, trained_run, second_run):
     other = second_run
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(f"{sqlite_stack.base_url}/compare")
+    page, errors = signed_in_page(browser, sqlite_stack, "/compare")
     expect(page.locator("#compare-exports")).to_contain_text("pick at least one run and press Compare")
     expect(page.locator("#compare-exports a")).to_have_count(0)
     page.goto(f"{sqlite_stack.base_url}/compare?runs={trained_run['id']}&runs={other['id']}")
@@ -306,11 +300,7 @@ def test_comparison_report_renders_offline_and_pdf_has_pages(browser, sqlite_sta
 def test_evaluate_button_fans_the_matrix_out_and_shows_it(browser, sqlite_stack, trained_run):
     run_id = trained_run["id"]
     before = len(sqlite_stack.http.get(f"/api/runs/{run_id}/evaluations").json())
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
+    page, errors = signed_in_page(browser, sqlite_stack, f"/runs/{run_id}")
     page.fill("#evaluate-episodes", "0")
     page.locator("#evaluate").click()
     expect(page.locator("#evaluate-error")).to_contain_text("greater than or equal to 1")
@@ -328,11 +318,7 @@ def test_evaluate_button_fans_the_matrix_out_and_shows_it(browser, sqlite_stack,
 
 def charts_page(browser, stack, run_id: int):
     """A signed-in page on the run, once its charts have drawn; and the page errors it collects."""
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    stack.login(page)
-    page.goto(f"{stack.base_url}/runs/{run_id}")
+    page, errors = signed_in_page(browser, stack, f"/runs/{run_id}")
     page.wait_for_selector("#chart-eps .main-svg")
     return page, errors
 

@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 from playwright.sync_api import expect
 
+from tests.support.browser import signed_in_page
+
 pytestmark = pytest.mark.browser
 
 
@@ -29,11 +31,7 @@ def test_search_filter_pages_and_delete(browser, sqlite_stack):
     assert [r["id"] for r in paged.json()] == [done["id"]] and paged.headers["x-total-count"] == "2"
     assert stack.http.get("/api/runs", params={"state": "flying"}).status_code == 422
 
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    stack.login(page)
-    page.goto(f"{stack.base_url}/?q=zz-list&per_page=1&sort=name")
+    page, errors = signed_in_page(browser, stack, "/?q=zz-list&per_page=1&sort=name")
     expect(page.locator("#runs-count")).to_have_text("2 runs match · page 1 of 2")
     expect(page.locator("#runs-table tbody tr")).to_have_count(1)
     page.locator("#page-next").click()
@@ -67,11 +65,7 @@ def test_tags_notes_and_archive(browser, sqlite_stack):
     stack = sqlite_stack
     run = _run(stack, "zz-tags run", approval_mode="manual")
     stack.wait_state(run["id"], "awaiting_review", timeout=120)
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    stack.login(page)
-    page.goto(f"{stack.base_url}/runs/{run['id']}")
+    page, errors = signed_in_page(browser, stack, f"/runs/{run['id']}")
     page.locator("#run-notes summary").click()
     page.fill("#annotate-tags", "baseline, dense traffic")
     page.fill("#annotate-notes", "kept for the paper's table")

@@ -7,6 +7,7 @@ import pytest
 from playwright.sync_api import expect
 
 from tests.e2e.test_review_actions import new_run, open_run
+from tests.support.browser import signed_in_page
 
 pytestmark = pytest.mark.browser
 
@@ -45,11 +46,7 @@ def test_compare_two_replays_side_by_side_and_mark_the_better(browser, sqlite_st
         sqlite_stack.http.post(f"/api/runs/{run_id}/replays", json={"seed": s}, timeout=120).raise_for_status().json()
         for s in (3, 4)
     )
-    page = browser.new_page(viewport={"width": 1280, "height": 900})
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(f"{sqlite_stack.base_url}/runs/{run_id}")
+    page, errors = signed_in_page(browser, sqlite_stack, f"/runs/{run_id}")
     expect(page.locator("#preferences-empty")).to_be_visible()
     page.select_option("#compare-left", str(left["id"]))
     page.select_option("#compare-right", str(right["id"]))

@@ -191,10 +191,12 @@ class FastRoad(Road):
         vehicles = self.vehicles
         if not vehicles:
             return
-        batch = [v for v in vehicles if _batchable(v)] if not self.record_history else []
+        batch = []
         for v in vehicles:
-            if self.record_history or not _batchable(v):
-                v.step(dt)  # a vehicle with its own dynamics (steps are independent of each other): its own
+            if not self.record_history and _batchable(v):
+                batch.append(v)
+            else:
+                v.step(dt)  # its own dynamics, its own step (vehicles step independently of each other)
         if batch:
             self._step_batch(batch, dt)
         self._collide(dt)
