@@ -15,8 +15,16 @@ from learningflow.agents.decoding import DecodeError, decode_curriculum
     ],
 )
 def test_one_object_decodes(text):
-    cell, rationale = decode_curriculum(text)
-    assert (cell.key, rationale) == ("low/normal", "ok")
+    choice = decode_curriculum(text)
+    assert (choice.cell.key, choice.rationale, choice.rehearsal.cells) == ("low/normal", "ok", ())
+
+
+def test_a_rehearsal_decodes_without_the_stage_cell_itself():
+    text = '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["high/random", "low/normal"], "share": 0.3}}'
+    choice = decode_curriculum(text)
+    assert (choice.rehearsal.cells, choice.rehearsal.share) == (("high/random",), 0.3)
+    only_itself = '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["low/normal"], "share": 0.3}}'
+    assert decode_curriculum(only_itself).rehearsal.share == 0.0
 
 
 @pytest.mark.parametrize(
@@ -34,6 +42,20 @@ def test_one_object_decodes(text):
         ('{"cell": 3, "rationale": "ok"}', "must be strings"),
         ('{"cell": "crowded/normal", "rationale": "ok"}', "crowded"),
         ('["low/normal"]', 'must be exactly {"cell"'),
+        ('{"cell": "low/normal", "rationale": "ok", "rehearse": ["high/random"]}', '"rehearse" must be an object'),
+        (
+            '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["high/random"], "share": 0.8}}',
+            "rehearse: share: Input should be less than or equal to 0.5",
+        ),
+        (
+            '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["busy/random"], "share": 0.2}}',
+            "unknown curriculum cell 'busy/random'",
+        ),
+        ('{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": [], "share": 0.2}}', "needs at least one"),
+        (
+            '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["high/random"], "weight": 1}}',
+            "rehearse: weight: Extra inputs are not permitted",
+        ),
     ],
 )
 def test_anything_else_is_an_error_the_agent_can_act_on(text, reason):

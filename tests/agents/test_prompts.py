@@ -23,6 +23,7 @@ ROLE_INPUTS = {
         "reward_analysis": "ANALYSIS",
         "cell": "low/normal",
         "previous_error": "",
+        "candidate": 0,
     },
     "curriculum_reflection.j2": {},
     "reward_reflection.j2": {},

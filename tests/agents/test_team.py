@@ -121,8 +121,24 @@ def test_identical_candidates_are_evaluated_once():
         return [{"score": 0.5, "episodes": 1} for _ in codes]
 
     draft = plan_proposal(_ctx(reward_candidates=3), OfflineTeam(), ranker)
-    assert len(seen) == 1 and len(seen[0]) == 1  # the rule-based team answers the same program three times
+    # the rule-based team answers its revision, the active reward, its revision again: two programs
+    assert len(seen) == 1 and len(seen[0]) == 2
+    assert draft.candidates[0].code == draft.candidates[2].code != draft.candidates[1].code
     assert [c.rank for c in draft.candidates] == [1, 2, 3] and draft.reward_code == draft.candidates[0].code
+
+
+@pytest.mark.parametrize(("kept_score", "wins"), [(0.9, "kept"), (0.1, "revision")])
+def test_the_rule_based_revision_replaces_the_active_reward_only_if_it_ranks_first(kept_score, wins):
+    active = default_reward_code("merging")
+
+    def ranker(codes, cell):
+        return [{"score": kept_score if code.strip() == active.strip() else 0.5, "episodes": 4} for code in codes]
+
+    draft = plan_proposal(_ctx(reward_candidates=2), OfflineTeam(), ranker)
+    revision, kept = draft.candidates
+    assert kept.code.strip() == active.strip() and revision.code.strip() != active.strip()
+    assert draft.reward_code == (kept.code if wins == "kept" else revision.code)
+    assert "the revision replaces the active reward only if it ranks first" in draft.reward_analysis
 
 
 def test_registry_names_teams_and_labels_the_offline_one():

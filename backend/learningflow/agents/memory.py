@@ -42,6 +42,7 @@ class StageSummary:
     reward_code_hash: str = ""
     # Eureka-style feedback: Pearson correlation of each component's episode sum with success (None: constant)
     success_correlation: dict[str, float | None] = field(default_factory=dict)
+    episodes_by_cell: dict[str, int] = field(default_factory=dict)  # cell actually played -> episodes
 
 
 @dataclass(frozen=True)
@@ -141,9 +142,11 @@ def summarize_stage(index: int, cell: str, episodes: Sequence[dict], code_hash: 
     n = len(episodes)
     rates = {o: (sum(e["outcome"] == o for e in episodes) / n if n else 0.0) for o in OUTCOMES}
     by_cell: dict[str, dict[str, float]] = {}
+    counts: dict[str, int] = {}
     for c in sorted({e["cell"] for e in episodes}):
         sub = [e for e in episodes if e["cell"] == c]
         by_cell[c] = {o: sum(e["outcome"] == o for e in sub) / len(sub) for o in OUTCOMES}
+        counts[c] = len(sub)
     names = sorted({k for e in episodes for k in e["components"]})
     components = {k: Stat.of([e["components"].get(k, 0.0) for e in episodes]) for k in names}
     success = [e["outcome"] == "success" for e in episodes]
@@ -158,6 +161,7 @@ def summarize_stage(index: int, cell: str, episodes: Sequence[dict], code_hash: 
         components=components,
         reward_code_hash=code_hash,
         success_correlation=correlation,
+        episodes_by_cell=counts,
     )
 
 

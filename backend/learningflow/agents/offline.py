@@ -9,28 +9,13 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from learningflow.agents.coefficients import read_coefficients, render_reply
+from learningflow.agents.curriculum_rules import PROGRESSION, CurriculumPlan, plan_curriculum, position, rehearsal_for
 from learningflow.agents.memory import Memory, RewardVersion, StageSummary
 from learningflow.agents.prompts import render
 from learningflow.agents.steering import Steering, latest_feedback
 from learningflow.agents.team import AgentReply, PlanningContext
 from learningflow.reward import code_hash
 from learningflow.sim.scenarios import get_scenario
-
-ADVANCE_AT = 0.8  # success rate at which a cell counts as mastered
-STEP_BACK_AT = 0.3  # success rate below which (with collisions dominating) we step back
-
-# Easy-to-hard path through the curriculum set: density first, then motion modes.
-PROGRESSION = [
-    "empty/normal",
-    "low/defensive",
-    "low/normal",
-    "low/random",
-    "medium/normal",
-    "medium/random",
-    "high/normal",
-    "high/aggressive",
-    "high/random",
-]
 
 BASE_COEFFICIENTS = {
     "progress": 0.02,  # per metre gained
@@ -44,36 +29,16 @@ BASE_COEFFICIENTS = {
 }
 
 
+SHAPING_TERMS = ("progress", "speed", "headway", "lane_change")  # per-step terms (the terminal ones are outcomes)
+ANTI_CORRELATION = 0.3  # a shaping term whose episode sum correlates with success at or below -this is lowered
 STEP = 1.5  # factor of one adjustment of a weight, automatic or asked for by a reviewer
 AUTO_CAPS = {"collision": 30.0, "headway": 0.3, "progress": 0.1, "timeout": 20.0}  # automatic raises stop here
-
-
-def _position(cell: str) -> int:
-    """A cell's place on the easy-to-hard path (a cell off the path: the first path cell of its density)."""
-    if cell in PROGRESSION:
-        return PROGRESSION.index(cell)
-    density = cell.split("/")[0]
-    return next((i for i, c in enumerate(PROGRESSION) if c.startswith(density + "/")), 0)
-
-
-def curriculum_verdict(memory: Memory) -> tuple[str, str]:
-    """advance / hold / step_back from the last stage's success and collision rates, and the next cell."""
-    last = memory.last
-    if last is None:
-        return "start", PROGRESSION[0]
-    pos = _position(last.cell)
-    rates = last.rates
-    if rates["success"] >= ADVANCE_AT:
-        return "advance", PROGRESSION[min(pos + 1, len(PROGRESSION) - 1)]
-    if rates["success"] < STEP_BACK_AT and rates["collision"] >= rates["timeout"] and pos > 0:
-        return "step_back", PROGRESSION[pos - 1]
-    return "hold", last.cell
 
 
 def requested_cell(memory: Memory, request: str) -> str:
     """The cell a reviewer asked for: a cell key, or easier / harder / same than the last trained cell."""
     last = memory.last.cell if memory.last else PROGRESSION[0]
-    pos = _position(last)
+    pos = position(last)
     steps = {"easier": PROGRESSION[max(pos - 1, 0)], "harder": PROGRESSION[min(pos + 1, len(PROGRESSION) - 1)]}
     return steps.get(request, last if request == "same" else request)
 
@@ -154,6 +119,15 @@ def _adjust_from(s: StageSummary, c: dict[str, float], keep: set[str]) -> list[s
             f"Stage {s.index}: timeouts at {100 * rates['timeout']:.0f}%: progress weight {c['progress']:.3f}, "
             f"timeout penalty {c['timeout']:.2f}."
         )
+    for name in SHAPING_TERMS:
+        r = s.success_correlation.get(name)
+        if r is not None and r <= -ANTI_CORRELATION and name in c and name not in keep:
+            before = c[name]
+            c[name] = before / STEP
+            findings.append(
+                f"Stage {s.index}: the {name} term's episode sum correlates with success at {r:+.2f} "
+                f"(<= -{ANTI_CORRELATION:g}), so it pays for what fails: weight {before:.4g} -> {c[name]:.4g}."
+            )
     lane = s.components.get("lane_change")
     if lane is not None and lane.mean < -0.5:
         bump("lane_change", 0.5)
@@ -200,52 +174,46 @@ class OfflineTeam:
     is_llm = False
 
     def respond(self, role: str, prompt: str, ctx: PlanningContext, inputs: dict) -> AgentReply:
-        text = getattr(self, f"_{role}")(ctx)
+        text = getattr(self, f"_{role}")(ctx, inputs)
         return AgentReply(text=text.strip(), provider="offline", model="rule-based (no LLM)")
 
-    def _curriculum(self, ctx: PlanningContext) -> tuple[str, str, Steering]:
+    def _curriculum(self, ctx: PlanningContext) -> tuple[CurriculumPlan, Steering]:
         steering = latest_feedback(ctx.memory, ctx.stage_index)
         if steering.cell_request:
-            return "reviewer", requested_cell(ctx.memory, steering.cell_request), steering
-        return (*curriculum_verdict(ctx.memory), steering)
+            cell = requested_cell(ctx.memory, steering.cell_request)
+            rehearsal, words = rehearsal_for(cell, ctx.memory.stages)
+            quoted = f' ("{steering.note.comment.strip()}")' if steering.cell_source == "the comment" else ""
+            asked = (
+                f"Reviewer {steering.note.reviewer} asked for {steering.cell_request} in {steering.cell_source}"
+                f"{quoted}; this stage trains {cell}."
+            )
+            return CurriculumPlan("reviewer", cell, rehearsal, [asked, words]), steering
+        return plan_curriculum(ctx.memory), steering
 
-    def _curriculum_analysis(self, ctx: PlanningContext) -> str:
-        verdict, cell, steering = self._curriculum(ctx)
-        acted, not_acted = feedback_lines(steering, cell)
+    def _curriculum_analysis(self, ctx: PlanningContext, inputs: dict) -> str:
+        plan, steering = self._curriculum(ctx)
+        acted, not_acted = feedback_lines(steering, plan.cell)
         return render(
             "offline/curriculum_analysis.md.j2",
             last=ctx.memory.last,
-            verdict=verdict,
-            advance_at=ADVANCE_AT,
-            step_back_at=STEP_BACK_AT,
+            plan=plan,
             reviewer=steering.note.reviewer if steering.note else "",
             acted=acted,
             not_acted=not_acted,
         )
 
-    def _curriculum_generation(self, ctx: PlanningContext) -> str:
-        verdict, cell, steering = self._curriculum(ctx)
-        reasons = {
-            "start": "Start in the easiest cell so the policy first learns to reach the goal.",
-            "advance": "The current cell is mastered; advance one step along the easy-to-hard path.",
-            "hold": "The policy is still improving on this cell; hold it for another stage.",
-            "step_back": "Collisions dominate; step back to an easier cell to consolidate.",
-        }
-        if verdict == "reviewer":
-            quoted = f' ("{steering.note.comment.strip()}")' if steering.cell_source == "the comment" else ""
-            reason = (
-                f"Reviewer {steering.note.reviewer} asked for {steering.cell_request} in {steering.cell_source}"
-                f"{quoted}; this stage trains {cell}."
-            )
-        else:
-            reason = reasons[verdict]
-        return render("offline/curriculum_generation.json.j2", cell=cell, rationale=reason)
+    def _curriculum_generation(self, ctx: PlanningContext, inputs: dict) -> str:
+        plan, _ = self._curriculum(ctx)
+        rehearse = plan.rehearsal.model_dump(mode="json") if plan.rehearsal.cells else None
+        return render(
+            "offline/curriculum_generation.json.j2", cell=plan.cell, rationale=" ".join(plan.lines), rehearse=rehearse
+        )
 
     def _plan(self, ctx: PlanningContext) -> tuple[RewardPlan, Steering]:
         steering = latest_feedback(ctx.memory, ctx.stage_index)
         return reward_plan(ctx.memory, ctx.scenario, ctx.active_reward_code, steering), steering
 
-    def _reward_analysis(self, ctx: PlanningContext) -> str:
+    def _reward_analysis(self, ctx: PlanningContext, inputs: dict) -> str:
         plan, steering = self._plan(ctx)
         acted = [f"{d} {n}" for n, d in steering.components.items() if n in (plan.coefficients or {})]
         return render(
@@ -257,10 +225,13 @@ class OfflineTeam:
             reviewer=steering.note.reviewer if steering.note else "",
             acted=acted if plan.coefficients else [],
             not_acted=plan.not_acted + feedback_lines(steering, None)[1],
+            checked=ctx.reward_candidates >= 2 and not plan.unchanged,
         )
 
-    def _reward_generation(self, ctx: PlanningContext) -> str:
+    def _reward_generation(self, ctx: PlanningContext, inputs: dict) -> str:
+        """Candidate 0 (and every even one) is the plan's reward; with K >= 2 every odd candidate keeps the active
+        reward, so the short evaluation decides whether the revision replaces it."""
         plan, _ = self._plan(ctx)
-        if plan.unchanged:
+        if plan.unchanged or inputs.get("candidate", 0) % 2 == 1:
             return render("offline/reward_kept.md.j2", code=ctx.active_reward_code.strip())
         return render_reply(plan.coefficients, ctx.scenario)

@@ -13,7 +13,7 @@ from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Protocol
 
-from learningflow.agents.decoding import DecodeError, decode_curriculum
+from learningflow.agents.decoding import CurriculumChoice, DecodeError, decode_curriculum
 from learningflow.agents.memory import Memory
 from learningflow.agents.prompts import render, select
 from learningflow.agents.providers import ProviderError
@@ -98,6 +98,7 @@ class ProposalDraft:
     calls: list[AgentCallRecord]
     error: str = ""
     candidates: list[RewardCandidate] = field(default_factory=list)
+    rehearsal: dict = field(default_factory=dict)  # rl.curriculum.Rehearsal as JSON ({}: none)
 
 
 class PlanningPaused(Exception):
@@ -194,26 +195,32 @@ def check_reward_reply(text: str, scenario: str, dry_run: bool) -> RewardCandida
     return RewardCandidate(index=0, code=code, warnings=list(report.warnings), component_ranges=ranges)
 
 
-def _curriculum(responder, shared, feedback, analysis, ctx, calls) -> tuple[str, str, str]:
+def _curriculum(responder, shared, feedback, analysis, ctx, calls) -> tuple[CurriculumChoice | None, str]:
+    """The curriculum generation call, re-asked with the decoding error; (choice, "") or (None, last error)."""
     error = ""
     for _ in range(ctx.max_reasks + 1):
         inputs = {**feedback, "curriculum_analysis": analysis, "previous_error": error}
         text = _call(responder, "curriculum_generation", shared, inputs, ctx, calls)
         try:
-            decoded, rationale = decode_curriculum(text)
+            choice = decode_curriculum(text)
         except DecodeError as exc:
             error = f"curriculum: {exc}"
             calls[-1].error = error
             continue
-        calls[-1].parsed = {"cell": decoded.key, "rationale": rationale}
-        return decoded.key, rationale, ""
-    return "", "", error
+        calls[-1].parsed = {
+            "cell": choice.cell.key,
+            "rationale": choice.rationale,
+            "rehearse": choice.rehearsal.model_dump(mode="json"),
+        }
+        return choice, ""
+    return None, error
 
 
 def _reward_candidate(index, responder, shared, inputs, ctx, calls) -> RewardCandidate:
     error = ""
     for _ in range(ctx.max_reasks + 1):
-        text = _call(responder, "reward_generation", shared, {**inputs, "previous_error": error}, ctx, calls)
+        asked = {**inputs, "previous_error": error, "candidate": index}
+        text = _call(responder, "reward_generation", shared, asked, ctx, calls)
         try:
             candidate = check_reward_reply(text, ctx.scenario, ctx.dry_run)
         except RewardCodeError as exc:
@@ -277,11 +284,14 @@ def plan_proposal(ctx: PlanningContext, responder: Responder, ranker: Ranker | N
         inputs = {"curriculum_feedback": feedback["curriculum_feedback"]}
         cur_analysis = _call(responder, "curriculum_analysis", shared, inputs, ctx, calls)
     cur_inputs = {"curriculum_feedback": feedback["curriculum_feedback"]}
-    cell, rationale, error = _curriculum(responder, shared, cur_inputs, cur_analysis, ctx, calls)
+    choice, error = _curriculum(responder, shared, cur_inputs, cur_analysis, ctx, calls)
+    cell, rationale = (choice.cell.key, choice.rationale) if choice else ("", "")
+    rehearsal = choice.rehearsal.model_dump(mode="json") if choice and choice.rehearsal.cells else {}
 
     if not ctx.reward_due:
         return ProposalDraft(
             cell=cell,
+            rehearsal=rehearsal,
             curriculum_analysis=cur_analysis,
             curriculum_rationale=rationale,
             reward_analysis="",
@@ -303,6 +313,7 @@ def plan_proposal(ctx: PlanningContext, responder: Responder, ranker: Ranker | N
         rew_analysis = f"{UNCHANGED}\n\n{rew_analysis}"  # the rule-based team says so itself
     return ProposalDraft(
         cell=cell,
+        rehearsal=rehearsal,
         curriculum_analysis=cur_analysis,
         curriculum_rationale=rationale,
         reward_analysis=rew_analysis,

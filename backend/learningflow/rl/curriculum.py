@@ -1,4 +1,5 @@
-"""Epsilon-greedy curriculum (paper eq. 12): the approved cell w.p. 1-eps, a random cell w.p. eps."""
+"""Epsilon-greedy curriculum (paper eq. 12): the approved cell w.p. 1-eps, a random cell w.p. eps; a rehearsal
+share of the other episodes may replay chosen cells (the target mix, cells mastered before) against forgetting."""
 
 from __future__ import annotations
 
@@ -6,14 +7,48 @@ from collections.abc import Sequence
 
 import gymnasium as gym
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
 from learningflow.rl.settings import EpsSchedule
 from learningflow.sim.curriculum import DENSITIES, CurriculumCell, all_cells
+
+MAX_REHEARSAL_SHARE = 0.5  # at least half of the non-eps episodes stay on the approved cell
 
 
 def target_mix() -> list[CurriculumCell]:
     """The target task mix of the evaluation: every density, random motion mode."""
     return [CurriculumCell(density=d, motion="random") for d in DENSITIES]
+
+
+class Rehearsal(BaseModel):
+    """Cells replayed beside a stage's approved cell: each non-eps episode is one of `cells` (uniformly) with
+    probability `share`, else the approved cell. Empty: every non-eps episode plays the approved cell."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    cells: tuple[str, ...] = ()
+    share: float = Field(0.0, ge=0.0, le=MAX_REHEARSAL_SHARE)
+
+    @field_validator("cells")
+    @classmethod
+    def _known_cells(cls, cells: tuple[str, ...]) -> tuple[str, ...]:
+        for key in cells:
+            CurriculumCell.parse_key(key)  # the error lists every valid cell
+        repeated = sorted({c for c in cells if cells.count(c) > 1})
+        if repeated:
+            raise ValueError(f"rehearsal cells must be distinct; repeated: {', '.join(repeated)}")
+        return cells
+
+    @model_validator(mode="after")
+    def _share_needs_cells(self) -> Rehearsal:
+        if self.share > 0 and not self.cells:
+            raise ValueError("a rehearsal share needs at least one cell")
+        return self
+
+    def without(self, cell: str) -> Rehearsal:
+        """The same rehearsal when `cell` is the approved one (a cell is never rehearsed beside itself)."""
+        cells = tuple(c for c in self.cells if c != cell)
+        return Rehearsal(cells=cells, share=self.share if cells else 0.0)
 
 
 class EpsGreedyCurriculum(gym.Wrapper):
@@ -26,20 +61,33 @@ class EpsGreedyCurriculum(gym.Wrapper):
         eps: float,
         seed: int,
         pool: Sequence[CurriculumCell] | None = None,
+        rehearsal: Sequence[CurriculumCell] = (),
+        rehearsal_share: float = 0.0,
     ):
         super().__init__(env)
         if not 0.0 <= eps <= 1.0:
             raise ValueError(f"eps must be in [0, 1], got {eps}")
+        if not 0.0 <= rehearsal_share <= MAX_REHEARSAL_SHARE or (rehearsal_share > 0 and not rehearsal):
+            raise ValueError(f"rehearsal share must be in [0, {MAX_REHEARSAL_SHARE}] with cells, got {rehearsal_share}")
         self.cell = cell
         self.eps = eps
         self.rng = np.random.default_rng(seed)
         self.pool = list(pool) if pool else all_cells()
+        self.rehearsal = list(rehearsal)
+        self.rehearsal_share = rehearsal_share
         self.eps_pick = False
 
-    def reset(self, *, seed=None, options=None):
+    def _pick(self) -> CurriculumCell:
+        """The next episode's cell; without a rehearsal share the draws are exactly those of plain eq. 12."""
         self.eps_pick = bool(self.rng.random() < self.eps)
-        cell = self.pool[int(self.rng.integers(len(self.pool)))] if self.eps_pick else self.cell
-        obs, info = self.env.reset(seed=seed, options={**(options or {}), "cell": cell})
+        if self.eps_pick:
+            return self.pool[int(self.rng.integers(len(self.pool)))]
+        if self.rehearsal_share > 0 and self.rng.random() < self.rehearsal_share:
+            return self.rehearsal[int(self.rng.integers(len(self.rehearsal)))]
+        return self.cell
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.env.reset(seed=seed, options={**(options or {}), "cell": self._pick()})
         info["eps_pick"] = self.eps_pick
         return obs, info
 

@@ -12,7 +12,7 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 from learningflow.reward.isolation import enabled as isolation_enabled
 from learningflow.rl.actions import ACTION_WRAPPERS
-from learningflow.rl.curriculum import EpsGreedyCurriculum
+from learningflow.rl.curriculum import EpsGreedyCurriculum, Rehearsal
 from learningflow.rl.isolated_vec_env import IsolatedSubprocVecEnv
 from learningflow.rl.reward_errors import RaiseRewardErrors, ReportRewardErrors
 from learningflow.sim.curriculum import CurriculumCell
@@ -51,6 +51,8 @@ class EnvFactory:
     seed: int
     algorithm: str
     pool: tuple[str, ...] = ()
+    rehearsal: tuple[str, ...] = ()  # cells replayed beside `cell` (rl.curriculum.Rehearsal)
+    rehearsal_share: float = 0.0
     env_config: tuple[tuple[str, object], ...] = ()
     cpu: int | None = None  # pin the env process to this core (SubprocVecEnv with one env per core)
     isolate: bool = False  # restrict the env process (reward/isolation.py) once the env is built
@@ -81,7 +83,15 @@ class EnvFactory:
             reward_fn = self.reward_fn()
         env = make_env(self.scenario, reward_fn=reward_fn, config=dict(self.env_config) or None)
         pool = [CurriculumCell.parse_key(k) for k in self.pool] or None
-        env = EpsGreedyCurriculum(env, CurriculumCell.parse_key(self.cell), self.eps, seed=self.seed, pool=pool)
+        env = EpsGreedyCurriculum(
+            env,
+            CurriculumCell.parse_key(self.cell),
+            self.eps,
+            seed=self.seed,
+            pool=pool,
+            rehearsal=[CurriculumCell.parse_key(k) for k in self.rehearsal],
+            rehearsal_share=self.rehearsal_share,
+        )
         wrapper = ACTION_WRAPPERS[self.algorithm]
         env = Monitor(ReportRewardErrors(wrapper(env) if wrapper else env))
         if self.isolate:  # everything is imported and built: from here on the process only steps
@@ -118,10 +128,12 @@ def build_vec_env(
     algorithm: str = "ppo",
     n_envs: int | None = None,
     pool: Sequence[str] = (),
+    rehearsal: Rehearsal | None = None,
     env_config: dict | None = None,
 ) -> VecEnv:
     """SubprocVecEnv with one env per core (DummyVecEnv for one); env i seeds its curriculum with seed+i."""
     CurriculumCell.parse_key(cell)  # fail here, not in a child process
+    rehearsal = (rehearsal or Rehearsal()).without(cell)
     n = n_envs or default_n_envs()
     cpus = sorted(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else []
     pin = 1 < n <= len(cpus)  # more env processes than cores: leave the placement to the scheduler
@@ -137,6 +149,8 @@ def build_vec_env(
             seed + i,
             algorithm,
             tuple(pool),
+            rehearsal.cells,
+            rehearsal.share,
             tuple((env_config or {}).items()),
             cpu=cpus[i] if pin else None,
             isolate=isolated,

@@ -12,6 +12,7 @@ from pathlib import Path
 
 from learningflow.rl.algorithms import ALGO_CLASSES, build_model
 from learningflow.rl.checkpoint import CheckpointError, TrainState, load_model, read_checkpoint, save_checkpoint
+from learningflow.rl.curriculum import Rehearsal
 from learningflow.rl.envs import build_vec_env
 from learningflow.rl.recording import EpisodeSink, StageCallback
 from learningflow.rl.settings import AlgoSettings
@@ -35,6 +36,7 @@ class StageSpec:
     algo: AlgoSettings | None = None  # None: the checkpoint's learner, or the paper's PPO for a fresh policy
     n_envs: int | None = None  # None: one env process per core
     pool: tuple[str, ...] = ()  # cells of the random eps pick (empty: the whole curriculum set)
+    rehearsal: Rehearsal | None = None  # cells replayed beside `cell` (None: none)
     env_config: dict | None = None  # ScenarioConfig overrides, e.g. {"low_level": "highway"}
     deterministic: bool = True  # torch deterministic algorithms
 
@@ -75,6 +77,7 @@ def train_stage(spec: StageSpec, sink: EpisodeSink) -> StageResult:
         algorithm=algorithm,
         n_envs=spec.n_envs,
         pool=spec.pool,
+        rehearsal=spec.rehearsal,
         env_config=spec.env_config,
     )
     try:

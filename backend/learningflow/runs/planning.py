@@ -110,6 +110,7 @@ def plan(run_id: int, dispatcher: Dispatcher) -> Proposal | None:
             team_label=team.label,
             status=ProposalStatus.failed if draft.error else ProposalStatus.pending,
             curriculum_cell=draft.cell,
+            rehearsal=draft.rehearsal,
             curriculum_analysis=draft.curriculum_analysis,
             curriculum_rationale=draft.curriculum_rationale,
             reward_analysis=draft.reward_analysis,

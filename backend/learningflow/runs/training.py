@@ -13,6 +13,7 @@ from sqlmodel import Session, delete, select
 
 from learningflow import events, leases
 from learningflow.reward import RewardCodeError, RewardRuntimeError
+from learningflow.rl.curriculum import Rehearsal
 from learningflow.rl.recording import EpisodeRecord
 from learningflow.rl.schedule import RunSchedule
 from learningflow.rl.trainer import StageSpec, train_stage
@@ -110,6 +111,8 @@ def _start(session: Session, run: Run, stage: Stage) -> StageSpec:
     fields = schedule.stage_fields(run.algorithm, stage.index, Path(previous.path) if previous else None)
     if approval.eps is not None:  # the reviewer set this stage's eps
         fields["eps"] = approval.eps
+    if proposal.rehearsal:  # the agents' rehearsal cells, beside the cell the stage trains on
+        fields["rehearsal"] = Rehearsal.model_validate(proposal.rehearsal)
     return StageSpec(
         scenario=run.scenario,
         reward_code=approval.final_code,

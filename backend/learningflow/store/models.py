@@ -104,6 +104,8 @@ class Run(SQLModel, table=True):
     rank_episodes: int = 4  # episodes of the short evaluation ranking them when K > 1
     reward_interval: int = REWARD_INTERVAL  # N_R: episodes between reward revisions
     eps_schedule: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))  # rl.settings.EpsSchedule
+    # how the run's final policy is chosen (rl.selection.Selection as JSON; {}: its latest checkpoint)
+    selection: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False, default=dict))
     created_at: datetime = Field(default_factory=utcnow)
     updated_at: datetime = Field(default_factory=utcnow)
     tags: list = Field(default_factory=list, sa_column=Column(JSON, nullable=False, default=list))  # a person's labels
@@ -141,6 +143,8 @@ class Proposal(SQLModel, table=True):
     error: str = Field(default="", sa_column=Column(Text, nullable=False, default=""))
     # every reward candidate of the round: code, checks, short evaluation and rank (for the reviewer)
     candidates: list = Field(default_factory=list, sa_column=Column(JSON, nullable=False, default=list))
+    # cells replayed beside curriculum_cell and their share (rl.curriculum.Rehearsal; {}: none)
+    rehearsal: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False, default=dict))
     created_at: datetime = Field(default_factory=utcnow)
 
 
@@ -253,6 +257,8 @@ class Checkpoint(SQLModel, table=True):
     sha256: str = Field(max_length=64)
     episodes: int
     timesteps: int
+    # success on the validation seeds (rl.selection): {seed, episodes, success, cells}; None: not validated
+    validation: dict | None = Field(default=None, sa_column=Column(JSON, nullable=True))
     created_at: datetime = Field(default_factory=utcnow)
 
 
@@ -317,4 +323,7 @@ class Evaluation(SQLModel, table=True):
     episodes_per_cell: int
     cells: list = Field(default_factory=list, sa_column=Column(JSON, nullable=False))
     seconds: float = 0.0
+    budget: int | None = None  # the episode budget whose policy this is (experiments); None: asked for by hand
+    # how the checkpoint was chosen among the last ones before the budget (rl.selection); {}: the latest
+    selection: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False, default=dict))
     created_at: datetime = Field(default_factory=utcnow)

@@ -1,0 +1,197 @@
+"""The rule-based team's curriculum: which cell a stage trains and what it rehearses, from the run's memory.
+
+Every rule is stated with its numbers in `CurriculumPlan.lines`, which the analysis shows word for word:
+- evidence per cell pools the episodes played on it (approved, rehearsed or eps-picked) in the last WINDOW stages,
+  so one lucky or unlucky stage decides nothing alone;
+- a cell is mastered when the Wilson lower bound of its success rate (one-sided 90%) reaches MASTERED_AT, so a
+  rate from few episodes needs to be higher than one from many;
+- advance to the first cell further along the path that is not mastered (cells the rehearsal already proved are
+  skipped); once the last cell has been mastered, train the weakest target-mix cell;
+- step back when success is below STEP_BACK_AT with collisions dominating, or when collisions on the cell rose by
+  COLLISION_RISE or more since the previous stage on it;
+- rehearse REHEARSAL_SHARE of the non-eps episodes on the target mix and the cells mastered most recently, so the
+  final task is seen from the start and what was learnt is not forgotten.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from learningflow.agents.memory import Memory, StageSummary
+from learningflow.rl.curriculum import Rehearsal, target_mix
+
+WINDOW = 3  # stages whose episodes count as evidence on a cell
+Z = 1.2816  # one-sided 90% normal quantile of the Wilson bound
+MASTERED_AT = 0.75  # Wilson lower bound of success at which a cell counts as mastered
+STEP_BACK_AT = 0.3  # success below which (collisions dominating) the policy steps back
+COLLISION_RISE = 0.10  # collision-rate rise on the same cell, stage to stage, that steps back
+REHEARSAL_SHARE = 0.3  # share of the non-eps episodes replaying the rehearsal cells
+RECENT_MASTERED = 2  # mastered path cells rehearsed beside the target mix
+
+# Easy-to-hard path: density first, each density first with normal drivers, then the random mix.
+PROGRESSION = [
+    "empty/normal",
+    "low/normal",
+    "low/random",
+    "medium/normal",
+    "medium/random",
+    "high/normal",
+    "high/random",
+]
+TARGET_MIX = [c.key for c in target_mix()]
+
+
+def wilson_lower(successes: float, n: int, z: float = Z) -> float:
+    """Lower Wilson score bound of a success rate (0 without episodes): stays honest for small n and rates near 1."""
+    if n <= 0:
+        return 0.0
+    p = successes / n
+    centre = p + z * z / (2 * n)
+    spread = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n))
+    return max(0.0, (centre - spread) / (1 + z * z / n))
+
+
+@dataclass(frozen=True)
+class CellEvidence:
+    """Pooled outcomes of one cell over the window."""
+
+    cell: str
+    episodes: int
+    success: float  # rate
+    collision: float
+    timeout: float
+
+    @property
+    def lower(self) -> float:
+        return wilson_lower(self.success * self.episodes, self.episodes)
+
+    @property
+    def mastered(self) -> bool:
+        return self.lower >= MASTERED_AT
+
+    def words(self) -> str:
+        return (
+            f"{self.cell}: success {100 * self.success:.0f}% of {self.episodes} episodes "
+            f"(lower bound {100 * self.lower:.0f}%), collision {100 * self.collision:.0f}%"
+        )
+
+
+def _counts(stage: StageSummary) -> dict[str, int]:
+    """Episodes per cell of a stage (summaries written before the counts were kept: all on the approved cell)."""
+    return stage.episodes_by_cell or {stage.cell: stage.episodes}
+
+
+def evidence(stages: list[StageSummary], window: int = WINDOW) -> dict[str, CellEvidence]:
+    """Every cell played in the last `window` stages, with its episodes pooled."""
+    sums: dict[str, list[float]] = {}
+    for stage in stages[-window:]:
+        for cell, n in _counts(stage).items():
+            rates = stage.rates_by_cell.get(cell, stage.rates)
+            acc = sums.setdefault(cell, [0, 0.0, 0.0, 0.0])
+            acc[0] += n
+            for i, outcome in enumerate(("success", "collision", "timeout"), start=1):
+                acc[i] += rates.get(outcome, 0.0) * n
+    return {cell: CellEvidence(cell, int(n), s / n, c / n, t / n) for cell, (n, s, c, t) in sums.items() if n > 0}
+
+
+def position(cell: str) -> int:
+    """A cell's place on the path (a cell off the path: the last path cell of its density, or the first)."""
+    if cell in PROGRESSION:
+        return PROGRESSION.index(cell)
+    density = cell.split("/")[0]
+    same = [i for i, c in enumerate(PROGRESSION) if c.startswith(density + "/")]
+    return same[-1] if same else 0
+
+
+@dataclass
+class CurriculumPlan:
+    """The verdict, the stage's cell and rehearsal, and each rule that led there in words."""
+
+    verdict: str  # start / advance / hold / step_back / review
+    cell: str
+    rehearsal: Rehearsal
+    lines: list[str] = field(default_factory=list)
+
+
+def ever_mastered(stages: list[StageSummary]) -> list[str]:
+    """Path cells that were mastered at some point (judged on the window ending at each stage), in path order."""
+    seen = {c for i in range(1, len(stages) + 1) for c, e in evidence(stages[:i]).items() if e.mastered}
+    return [c for c in PROGRESSION if c in seen]
+
+
+def rehearsal_for(cell: str, stages: list[StageSummary]) -> tuple[Rehearsal, str]:
+    """The target mix and the RECENT_MASTERED path cells mastered most recently before `cell`, without `cell`."""
+    before = [c for c in ever_mastered(stages) if position(c) < position(cell)][-RECENT_MASTERED:]
+    cells = list(dict.fromkeys([*TARGET_MIX, *before]))
+    rehearsal = Rehearsal(cells=tuple(cells), share=REHEARSAL_SHARE).without(cell)
+    words = (
+        f"Rehearsal: {100 * REHEARSAL_SHARE:.0f}% of the non-eps episodes on {', '.join(rehearsal.cells)} "
+        "(the target mix, so the final task is trained from the start"
+        + (", and the cells mastered most recently, so they are not forgotten)." if before else ").")
+    )
+    return rehearsal, words
+
+
+def _collision_rise(stages: list[StageSummary], cell: str) -> tuple[float, float] | None:
+    """Collision rate on `cell` in the last two stages that trained it, when it rose by COLLISION_RISE or more."""
+    on_cell = [s for s in stages if s.cell == cell][-2:]
+    if len(on_cell) < 2 or stages[-1] is not on_cell[-1]:
+        return None
+    before, now = (s.rates_by_cell.get(cell, s.rates)["collision"] for s in on_cell)
+    return (before, now) if now - before >= COLLISION_RISE else None
+
+
+def plan_curriculum(memory: Memory) -> CurriculumPlan:
+    """The next stage's cell and rehearsal from the memory's last WINDOW stages (see the module docstring)."""
+    stages = memory.stages
+    if not stages:
+        rehearsal, words = rehearsal_for(PROGRESSION[0], stages)
+        return CurriculumPlan(
+            "start", PROGRESSION[0], rehearsal, ["No training yet: start on the easiest cell.", words]
+        )
+    ev = evidence(stages)
+    current = stages[-1].cell
+    pos = position(current)
+    cur = ev.get(current) or CellEvidence(current, 0, 0.0, 0.0, 0.0)
+    lines = [
+        f"Evidence over the last {min(WINDOW, len(stages))} stage(s): " + "; ".join(e.words() for e in ev.values())
+    ]
+    rise = _collision_rise(stages, current)
+    if cur.success < STEP_BACK_AT and cur.collision >= cur.timeout and pos > 0:
+        verdict, cell = "step_back", PROGRESSION[pos - 1]
+        lines.append(
+            f"Success on {current} is below {100 * STEP_BACK_AT:.0f}% with collisions dominating: step back to {cell}."
+        )
+    elif rise and not cur.mastered and pos > 0:
+        verdict, cell = "step_back", PROGRESSION[pos - 1]
+        lines.append(
+            f"Collisions on {current} rose from {100 * rise[0]:.0f}% to {100 * rise[1]:.0f}% since its previous "
+            f"stage (a rise of {100 * COLLISION_RISE:.0f} points or more): step back to {cell}."
+        )
+    elif cur.mastered:
+        ahead = PROGRESSION[pos + 1 :]
+        nxt = next((c for c in ahead if not (c in ev and ev[c].mastered)), None)
+        skipped = ahead[: ahead.index(nxt)] if nxt else ahead
+        lines.append(f"{current} is mastered (success lower bound {100 * cur.lower:.0f}% >= {100 * MASTERED_AT:.0f}%).")
+        if skipped and nxt:
+            lines.append(f"Skipped as already mastered: {', '.join(skipped)}.")
+        if nxt is not None and PROGRESSION[-1] not in ever_mastered(stages):
+            verdict, cell = "advance", nxt
+            lines.append(f"Advance to {cell}, the next cell on the path not mastered yet.")
+        else:
+            verdict, cell = "review", _weakest_target(ev)
+            lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
+    else:
+        verdict, cell = "hold", current
+        lines.append(
+            f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
+            "hold it."
+        )
+    rehearsal, words = rehearsal_for(cell, stages)
+    return CurriculumPlan(verdict, cell, rehearsal, [*lines, words])
+
+
+def _weakest_target(ev: dict[str, CellEvidence]) -> str:
+    """The target-mix cell with the lowest success lower bound (an unplayed cell counts as 0; ties: the harder)."""
+    return min(reversed(TARGET_MIX), key=lambda c: ev[c].lower if c in ev else 0.0)
