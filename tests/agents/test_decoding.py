@@ -20,7 +20,9 @@ def test_one_object_decodes(text):
 
 
 def test_a_rehearsal_decodes_without_the_stage_cell_itself():
-    text = '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["high/random", "low/normal"], "share": 0.3}}'
+    text = (
+        '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["high/random", "low/normal"], "share": 0.3}}'
+    )
     choice = decode_curriculum(text)
     assert (choice.rehearsal.cells, choice.rehearsal.share) == (("high/random",), 0.3)
     only_itself = '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["low/normal"], "share": 0.3}}'

@@ -168,7 +168,8 @@ def test_every_json_route_returns_what_its_endpoint_built(api, monkeypatch):
     from learningflow.api.routes import evaluations as evaluation_routes
     from learningflow.reports import replay
 
-    plan = evaluations.EvaluationPlan(run_id, "awaiting_review", "/ckpt/stage-0.zip", [{"cell": 1}, {"cell": 2}])
+    target = {"budget": None, "checkpoint": "/ckpt/stage-0.zip", "selection": {}}
+    plan = evaluations.EvaluationPlan(run_id, "awaiting_review", [target], [{"cell": 1}, {"cell": 2}])
     monkeypatch.setattr(evaluations, "start", lambda *_args: plan)
     monkeypatch.setattr(evaluation_routes, "fan_out_evaluation", lambda _plan: None)
     started = _send(api, "POST", f"/api/runs/{run_id}/evaluations", json={"episodes_per_cell": 2})

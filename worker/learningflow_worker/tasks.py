@@ -7,7 +7,7 @@ from dataclasses import asdict
 from celery.utils.log import get_task_logger
 from learningflow import evaluations, runs
 from learningflow.experiments import lifecycle as experiment_lifecycle
-from learningflow.queue import CeleryDispatcher
+from learningflow.queue import CeleryDispatcher, fan_out_evaluation
 from learningflow.reports import replay
 from learningflow.rl import evaluation as rl_evaluation
 from sqlalchemy.exc import OperationalError
@@ -49,9 +49,17 @@ def evaluate_cell(job: dict) -> dict:
     return asdict(rl_evaluation.evaluate_cell(**job))
 
 
+@celery_app.task(name="learningflow.validation_done", **RETRY)
+def validation_done(cells: list[dict], plan: dict) -> None:
+    """The validation cells are in: store them, choose each budget's checkpoint, fan out its evaluation."""
+    validated = evaluations.EvaluationPlan(**plan)
+    evaluations.record_validation(validated.run_id, validated.validation, cells)
+    fan_out_evaluation(evaluations.complete(validated))
+
+
 @celery_app.task(name="learningflow.store_evaluation", **RETRY)
-def store_evaluation(cells: list[dict], run_id: int, previous_state: str, checkpoint: str) -> None:
-    evaluations.finish(run_id, previous_state, checkpoint, cells)
+def store_evaluation(cells: list[dict], run_id: int, previous_state: str, targets: list[dict] | str) -> None:
+    evaluations.finish(run_id, previous_state, targets, cells)
 
 
 @celery_app.task(name="learningflow.evaluation_failed", **RETRY)

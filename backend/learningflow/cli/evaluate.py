@@ -43,18 +43,20 @@ def matrix_table(matrix: EvalMatrix, title: str = "") -> Table:
 
 
 def _check_run(run_id: int) -> Path | None:
-    """The run must exist; returns its latest checkpoint, if any."""
-    from sqlmodel import col, select
+    """The run must exist; returns its final policy (its selection rule over its checkpoints), if any."""
+    from learningflow import evaluations
+    from learningflow.runs import NotFound
 
-    from learningflow.store.db import session_scope
-    from learningflow.store.models import Checkpoint, Run
-
-    with session_scope() as session:
-        if session.get(Run, run_id) is None:
-            raise typer.BadParameter(f"run {run_id} does not exist", param_hint="--run-id")
-        query = select(Checkpoint).where(Checkpoint.run_id == run_id).order_by(col(Checkpoint.stage_index).desc())
-        latest = session.exec(query).first()
-        return Path(latest.path) if latest else None
+    try:
+        final = evaluations.final_checkpoint(run_id)
+    except NotFound:
+        raise typer.BadParameter(f"run {run_id} does not exist", param_hint="--run-id") from None
+    if final is None:
+        return None
+    path, record = final
+    if record:
+        console().print(f"run {run_id}'s final policy: {path} (by {record['rule']})", highlight=False)
+    return Path(path)
 
 
 def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:
@@ -83,7 +85,8 @@ def evaluate(
         Path | None,
         typer.Argument(
             help="Checkpoint file written by a stage (DATA_DIR/checkpoints/runN/stageK.zip); "
-            "omit it with --run-id to take that run's latest checkpoint."
+            "omit it with --run-id to take that run's final policy (its latest checkpoint, or the best of its last "
+            "ones on validation seeds when the run was trained with --select-last)."
         ),
     ] = None,
     episodes: Annotated[

@@ -94,6 +94,16 @@ def train(
     team: str = typer.Option("offline", help="Agent team: offline (rule-based, no LLM), openai, replay."),
     name: str = typer.Option("", help="Run name shown in the dashboard."),
     window: int = typer.Option(100, min=1, help="Episodes in the S/C/TO window of the progress bar."),
+    select_last: int = typer.Option(
+        1,
+        min=1,
+        max=20,
+        help="Final policy: the best of the last K checkpoints on validation seeds (disjoint from the evaluation "
+        "seeds), as the experiments do; 1 takes the latest.",
+    ),
+    validation_episodes: int = typer.Option(
+        10, min=1, help="Validation episodes per density for --select-last (motion mode random)."
+    ),
 ) -> None:
     """Train one run headless (every proposal auto-approved) and print a summary; the run is stored as in the UI."""
     from pydantic import ValidationError
@@ -102,7 +112,7 @@ def train(
     from learningflow.cli.embedded import migrate
     from learningflow.schemas import RunCreate
     from learningflow.store.db import session_scope
-    from learningflow.store.models import Checkpoint, Run
+    from learningflow.store.models import Run
 
     if stage_episodes is not None and stage_episodes > episodes:  # the API refuses it too
         raise typer.BadParameter(
@@ -124,6 +134,7 @@ def train(
             approval_mode="auto",
             agent_team=team,
             seed=seed,
+            selection={"last": select_last, "episodes": validation_episodes},
         )
     except ValidationError as exc:
         msgs = "; ".join(f"{'.'.join(map(str, e['loc'])) or 'run'}: {e['msg']}" for e in exc.errors())
@@ -165,20 +176,22 @@ def train(
                 completed=max(done, len(recent)) if recent else done,
                 sct=_sct(outcome_rates(recent)) if recent else "-",
             )
+    from learningflow import evaluations
+
+    if select_last > 1 and not failure:
+        console.print(f"validating the last {select_last} checkpoints to choose the final policy ...")
+        evaluations.validate_here(run_id)
+    final = evaluations.final_checkpoint(run_id)
     with session_scope() as session:
         run = session.get(Run, run_id)
-        from sqlmodel import col, select
-
-        last = session.exec(
-            select(Checkpoint).where(Checkpoint.run_id == run_id).order_by(col(Checkpoint.stage_index).desc())
-        ).first()
         summary = {
             "state": run.state,
             "episodes": run.episodes_done,
             "stages": run.stages_done,
             "timesteps": run.timesteps_done,
             "error": run.error,
-            "checkpoint": last.path if last else "",
+            "checkpoint": final[0] if final else "",
+            "chosen": final[1] if final else {},
         }
     everything, recent = _outcomes(run_id), _outcomes(run_id, window)
     console.print(
@@ -188,9 +201,11 @@ def train(
     console.print(f"  all episodes:    {_sct(outcome_rates(everything))}")
     console.print(f"  last {len(recent):>4}:       {_sct(outcome_rates(recent))}")
     if summary["checkpoint"]:
-        console.print(
-            f"  final checkpoint: {summary['checkpoint']}  (evaluate: learningflow eval PATH --run-id {run_id})"
-        )
+        console.print(f"  final checkpoint: {summary['checkpoint']}  (evaluate: learningflow eval --run-id {run_id})")
+        chosen = summary["chosen"]
+        if chosen.get("candidates"):
+            scores = ", ".join(f"stage {c['stage_index']} {c['success']:.0f}%" for c in chosen["candidates"])
+            console.print(f"  chosen by {chosen['rule']} (validation success: {scores})")
     if failure or summary["state"] != "done":
         reason = summary["error"] or (f"{type(failure[0]).__name__}: {failure[0]}" if failure else "not finished")
         console.print(f"[red]run {run_id} ended {summary['state']}: {reason}[/]")

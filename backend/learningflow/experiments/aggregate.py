@@ -7,7 +7,7 @@ Pure functions of `RunResult`s (no database), so the statistics are tested again
 from __future__ import annotations
 
 from collections import defaultdict
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cache
 
 import numpy as np
@@ -42,6 +42,7 @@ class RunResult:
     state: str
     error: str = ""
     cells: dict[str, dict[str, float]] | None = None
+    budgets: dict[int, dict[str, dict[str, float]]] = field(default_factory=dict)  # budget -> its policy's cells
     curve: list[tuple[int, float]] = field(default_factory=list)  # (episodes trained, success % of that block)
     episodes_to_target: int | None = None  # first episode count with >= SUCCESS_TARGET % on the target mix
 
@@ -266,3 +267,55 @@ def episodes_to_target(outcomes: list[tuple[int, str]], window: int = 100) -> in
     rolling = np.convolve(hits, np.ones(window), "valid") / window * 100.0  # rolling[k]: episodes k .. k+window-1
     above = np.flatnonzero(rolling >= SUCCESS_TARGET)
     return int(outcomes[above[0] + window - 1][0]) + 1 if above.size else None
+
+
+def budget_tables(results: list[RunResult], budgets: list[int], densities: list[str] | None = None) -> list[dict]:
+    """Table I at each equal budget (every run's policy trained within that many episodes), smallest first."""
+    tables = []
+    for b in sorted(budgets):
+        table = build_table([replace(r, cells=r.budgets.get(b)) for r in results], densities)
+        paired = {(d["scenario"], d["method"], d["algorithm"]): d["cells"] for d in table["differences"]}
+        for row in table["rows"]:  # each row carries its paired difference (None: the baseline, or no pairs)
+            row["paired"] = paired.get((row["scenario"], row["method"], row["algorithm"]))
+        tables.append({"budget": b, "table": table})
+    return tables
+
+
+def budget_to_target(results: list[RunResult], budgets: list[int], density: str = "high") -> list[dict]:
+    """Per (scenario, method, learner): the smallest evaluated budget whose policy reached SUCCESS_TARGET % at
+    `density`, for each seed (None: no budget did), and the mean over the seeds that got there."""
+    groups: dict[tuple, list[RunResult]] = defaultdict(list)
+    for r in results:
+        if r.state == "done" and r.budgets:
+            groups[r.group].append(r)
+    rows = []
+    for key in sorted(groups, key=_order):
+        scenario, method, algorithm = key
+        members = sorted(groups[key], key=lambda r: r.seed)
+        firsts = [
+            next(
+                (
+                    b
+                    for b in sorted(budgets)
+                    if b in r.budgets and r.budgets[b].get(density, {}).get("success", 0.0) >= SUCCESS_TARGET
+                ),
+                None,
+            )
+            for r in members
+        ]
+        reached = [b for b in firsts if b is not None]
+        rows.append(
+            {
+                "scenario": scenario,
+                "method": method,
+                "label": PRESETS[method].label if method in PRESETS else method,
+                "algorithm": algorithm,
+                "density": density,
+                "seeds": [r.seed for r in members],
+                "first_budget": firsts,
+                "reached": len(reached),
+                "runs": len(members),
+                "mean_budget": round(float(np.mean(reached)), 1) if reached else None,
+            }
+        )
+    return rows

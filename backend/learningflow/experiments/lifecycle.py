@@ -1,11 +1,11 @@
 """An experiment's life: create every run of its grid in one transaction, pause / resume / stop them as a whole,
-and evaluate each run's final checkpoint once it is done (on the experiment's fixed evaluation seeds)."""
+and evaluate each run's policy at every budget once it is done (on the experiment's fixed evaluation seeds)."""
 
 from __future__ import annotations
 
 import logging
 
-from sqlmodel import col, exists, select
+from sqlmodel import col, select
 
 from learningflow import evaluations, events, runs
 from learningflow.queue import fan_out_evaluation
@@ -33,6 +33,9 @@ def grid(spec: ExperimentCreate, name: str) -> list[RunCreate]:
             stage_episodes=spec.stage_episodes,
             reward_interval=spec.reward_interval,
             agent_team=spec.agent_team,
+            selection=spec.selection,
+            reward_candidates=spec.reward_candidates,
+            rank_episodes=spec.rank_episodes,
             approval_mode=ApprovalMode.manual if spec.review == "manual" and get_preset(method).agents else "auto",
         )
         for scenario in spec.scenarios
@@ -80,31 +83,44 @@ def control_experiment(experiment_id: int, action: str, actor: str, dispatcher: 
     return {"experiment_id": experiment_id, "action": action, "applied": applied, "skipped": skipped}
 
 
-def due_for_evaluation(run_id: int | None = None) -> list[tuple[int, str, dict]]:
-    """Experiment runs that finished training without trouble and have no evaluation yet: (run id, scenario,
-    experiment spec)."""
+def due_for_evaluation(run_id: int | None = None) -> list[tuple[int, str, dict, list[int]]]:
+    """Experiment runs that finished training without trouble with budgets not evaluated yet: (run id, scenario,
+    experiment spec, the budgets missing)."""
     with session_scope() as session:
         query = (
-            select(Run.id, Run.scenario, Experiment.spec)
+            select(Run.id, Run.scenario, Run.total_episodes, Experiment.spec)
             .join(Experiment, col(Experiment.id) == col(Run.experiment_id))
-            .where(
-                col(Run.state) == RunState.done,
-                col(Run.error) == "",  # a failed evaluation keeps its reason; a person evaluates again
-                ~exists().where(col(Evaluation.run_id) == col(Run.id)),
-            )
+            .where(col(Run.state) == RunState.done, col(Run.error) == "")  # a failed evaluation keeps its reason
         )
         if run_id is not None:
             query = query.where(col(Run.id) == run_id)
-        return [tuple(row) for row in session.exec(query).all()]
+        rows = session.exec(query).all()
+        done: dict[int, set] = {}
+        if rows:
+            evaluated = select(Evaluation.run_id, Evaluation.budget).where(
+                col(Evaluation.run_id).in_([r[0] for r in rows])
+            )
+            for rid, budget in session.exec(evaluated).all():
+                done.setdefault(rid, set()).add(budget)
+    due = []
+    for rid, scenario, total, spec in rows:
+        if "budgets" in spec:
+            missing = [b for b in spec["budgets"] if b not in done.get(rid, set())]
+        else:  # stored before budgets: its one evaluation (of the final checkpoint) is the total's
+            missing = [] if rid in done else [total]
+        if missing:
+            due.append((rid, scenario, spec, missing))
+    return due
 
 
 def evaluate_due(run_id: int | None = None) -> list[int]:
     """Fan out the evaluation of every due experiment run (or of this one): its own scenario, the experiment's
-    episodes per cell and evaluation seeds. Safe to call from several workers: a run already evaluating is skipped."""
+    episodes per cell and evaluation seeds, the policy of each budget missing. Safe to call from several workers:
+    a run already evaluating is skipped."""
     started = []
-    for rid, scenario, spec in due_for_evaluation(run_id):
+    for rid, scenario, spec, budgets in due_for_evaluation(run_id):
         try:
-            plan = evaluations.start(rid, spec["eval_episodes"], [scenario], spec["eval_seed"])
+            plan = evaluations.start(rid, spec["eval_episodes"], [scenario], spec["eval_seed"], budgets=budgets)
         except runs.Conflict:
             continue  # another worker started it a moment ago
         try:

@@ -23,11 +23,19 @@ def experiment_runs(session: Session, experiment_id: int) -> list[Run]:
     return list(session.exec(select(Run).where(Run.experiment_id == experiment_id).order_by(Run.id)).all())
 
 
-def latest_evaluations(session: Session, run_ids: list[int]) -> dict[int, Evaluation]:
-    """The newest evaluation of each run."""
-    newest = select(func.max(Evaluation.id)).where(col(Evaluation.run_id).in_(run_ids)).group_by(Evaluation.run_id)
-    rows = session.exec(select(Evaluation).where(col(Evaluation.id).in_(newest))).all() if run_ids else []
-    return {e.run_id: e for e in rows}
+def latest_evaluations(session: Session, run_ids: list[int]) -> dict[int, dict[int | None, Evaluation]]:
+    """The newest evaluation of each run per budget (None: evaluations asked for by hand)."""
+    if not run_ids:
+        return {}
+    newest = (
+        select(func.max(Evaluation.id))
+        .where(col(Evaluation.run_id).in_(run_ids))
+        .group_by(Evaluation.run_id, Evaluation.budget)
+    )
+    found: dict[int, dict[int | None, Evaluation]] = defaultdict(dict)
+    for e in session.exec(select(Evaluation).where(col(Evaluation.id).in_(newest))).all():
+        found[e.run_id][e.budget] = e
+    return found
 
 
 def eval_cells(evaluation: Evaluation, scenario: str) -> dict[str, dict[str, float]]:
@@ -68,14 +76,19 @@ def _target_mix_outcomes(session: Session, run_ids: list[int]) -> dict[int, list
 
 
 def run_results(session: Session, run_list: list[Run]) -> list[RunResult]:
-    """Every run as the aggregation needs it (cells only once evaluated on its final checkpoint)."""
+    """Every run as the aggregation needs it (cells only once evaluated: the final policy, and each budget's)."""
     ids = [r.id for r in run_list]
     evaluations = latest_evaluations(session, ids)
     curves, target = _curves(session, run_list), _target_mix_outcomes(session, ids)
     results = []
     for run in run_list:
-        evaluation = evaluations.get(run.id)
-        cells = eval_cells(evaluation, run.scenario) if evaluation and run.state == RunState.done else None
+        by_budget = evaluations.get(run.id, {}) if run.state == RunState.done else {}
+        budgets = {b: eval_cells(e, run.scenario) for b, e in by_budget.items() if b is not None}
+        # the final policy: the total budget's, or (runs evaluated before budgets) the newest evaluation
+        final = budgets.get(run.total_episodes) or (
+            eval_cells(max(by_budget.values(), key=lambda e: e.id), run.scenario) if by_budget else None
+        )
+        cells = final
         results.append(
             RunResult(
                 run_id=run.id,
@@ -87,6 +100,7 @@ def run_results(session: Session, run_list: list[Run]) -> list[RunResult]:
                 state=run.state,
                 error=run.error,
                 cells=cells or None,
+                budgets={b: c for b, c in budgets.items() if c},
                 curve=curves.get(run.id, []),
                 episodes_to_target=episodes_to_target(target.get(run.id, [])),
             )

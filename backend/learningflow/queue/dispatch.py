@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import logging
+from dataclasses import asdict
 
 from celery import chord, group
 
@@ -32,11 +33,17 @@ class CeleryDispatcher:
 
 
 def fan_out_evaluation(plan: EvaluationPlan) -> None:
-    """One task per matrix cell across the workers (a chord); the run is put back when all are stored."""
+    """One task per matrix cell across the workers (a chord): first the validation cells when the run's selection
+    rule must compare checkpoints (their chord completes the plan and fans out the rest), then every target's
+    cells; the run is put back when all are stored."""
     celery_app = get_celery()
-    header = group(celery_app.signature("learningflow.evaluate_cell", args=[job]) for job in plan.jobs)
-    body = celery_app.signature(
-        "learningflow.store_evaluation", args=[plan.run_id, plan.previous_state, plan.checkpoint]
-    )
+    if plan.validation:
+        header = group(celery_app.signature("learningflow.evaluate_cell", args=[job]) for job in plan.validation)
+        body = celery_app.signature("learningflow.validation_done", args=[asdict(plan)])
+    else:
+        header = group(celery_app.signature("learningflow.evaluate_cell", args=[job]) for job in plan.jobs)
+        body = celery_app.signature(
+            "learningflow.store_evaluation", args=[plan.run_id, plan.previous_state, plan.targets]
+        )
     body.on_error(celery_app.signature("learningflow.evaluation_failed", args=[plan.run_id, plan.previous_state]))
     chord(header)(body)

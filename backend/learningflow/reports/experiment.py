@@ -54,6 +54,7 @@ def experiment_data(session: Session, experiment_id: int) -> dict:
     run_results = results.run_results(session, run_list)
     evaluated = {r.run_id for r in run_results if r.cells is not None}
     spec = experiment.spec
+    budgets = spec.get("budgets") or []  # experiments stored before budgets: the final policies only
     return {
         "generator": f"LearningFlow Studio {__version__}",
         "experiment": experiment_summary(experiment, [(r.state, r.error, r.cells is not None) for r in run_results]),
@@ -63,6 +64,8 @@ def experiment_data(session: Session, experiment_id: int) -> dict:
         ],
         "runs": [results.run_progress(run, run.id in evaluated) for run in run_list],
         "table": aggregate.build_table(run_results),
+        "budgets": aggregate.budget_tables(run_results, budgets),
+        "budget_to_target": aggregate.budget_to_target(run_results, budgets),
         "curves": aggregate.learning_curves(run_results),
         "curricula": results.curricula(session, run_list),
         "success_target": aggregate.SUCCESS_TARGET,

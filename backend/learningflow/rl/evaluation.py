@@ -142,8 +142,15 @@ def evaluate_matrix(
     ckpt = read_checkpoint(Path(checkpoint))  # a bad file fails here, before any process starts
     jobs = matrix_jobs(checkpoint, scenarios, densities, episodes, env_config)
     start = time.monotonic()
+    cells = run_jobs_here(jobs, processes)
+    return EvalMatrix(str(checkpoint), ckpt.state.algorithm, episodes, cells, time.monotonic() - start)
+
+
+def run_jobs_here(jobs: list[dict], processes: int | None = None) -> list[CellResult]:
+    """`evaluate_cell` jobs in local processes (up to `processes` at a time), results in job order."""
+    if not jobs:
+        return []
     preload_forkserver()
     ctx = multiprocessing.get_context("forkserver")
     with ProcessPoolExecutor(max_workers=min(processes or len(jobs), len(jobs)), mp_context=ctx) as pool:
-        cells = [f.result() for f in [pool.submit(evaluate_cell, **job) for job in jobs]]
-    return EvalMatrix(str(checkpoint), ckpt.state.algorithm, episodes, cells, time.monotonic() - start)
+        return [f.result() for f in [pool.submit(evaluate_cell, **job) for job in jobs]]

@@ -51,6 +51,7 @@ def new_run(session: Session, data: RunCreate, experiment_id: int | None = None)
         rank_episodes=data.rank_episodes,
         reward_interval=data.reward_interval,
         eps_schedule=data.eps_schedule.model_dump(),
+        selection=data.selection.model_dump(),
         active_reward_code=default_reward_code(data.scenario),
         experiment_id=experiment_id,
     )

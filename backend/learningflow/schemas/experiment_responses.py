@@ -44,7 +44,8 @@ class ExperimentRunView(BaseModel):
 
 class ExperimentDetail(BaseModel):
     """Everything the experiment page shows: Table I (`table.rows`, means with 95% t-intervals), the paired
-    differences against vanilla (`table.differences`, bootstrap intervals and verdicts), learning curves with
+    differences against vanilla (`table.differences`, bootstrap intervals and verdicts), the same at every equal
+    budget (`budgets`), learning curves with
     episodes to 80% success on the target mix, and the curricula of the agents' runs."""
 
     generator: str
@@ -52,6 +53,10 @@ class ExperimentDetail(BaseModel):
     eval_seeds: list[dict[str, Any]]
     runs: list[ExperimentRunView]
     table: dict[str, Any]
+    budgets: list[dict[str, Any]] = Field(description="Table I of each equal budget's policies, smallest first")
+    budget_to_target: list[dict[str, Any]] = Field(
+        description="per method: the smallest budget whose policy reached the success target at high density"
+    )
     curves: list[dict[str, Any]]
     curricula: list[dict[str, Any]]
     success_target: float = Field(description="% success on the target mix that counts for sample efficiency")

@@ -9,6 +9,7 @@ from pydantic import BaseModel, ConfigDict, Field, StringConstraints, Validation
 from learningflow.rl.evaluation import CELL_SEED_STRIDE, EVAL_SEED_BASE, seed_ranges
 from learningflow.rl.presets import GRID_PRESETS, METHODS
 from learningflow.rl.schedule import REWARD_INTERVAL, SEED_STRIDE, STAGE_EPISODES, TOTAL_EPISODES, RunSchedule
+from learningflow.rl.selection import Selection
 from learningflow.rl.settings import ALGORITHMS, Algorithm, EpsSchedule
 from learningflow.settings import get_settings
 from learningflow.sim.scenarios import SCENARIOS
@@ -76,6 +77,10 @@ class RunCreate(RequestBody):
     )
     eps_schedule: EpsSchedule = Field(
         default_factory=EpsSchedule, description="eps of the curriculum at stage i: max(floor, start * decay**i)"
+    )
+    selection: Selection = Field(
+        default_factory=Selection,
+        description="the run's final policy: the best of its last `last` checkpoints on validation seeds (1: latest)",
     )
 
     @field_validator("scenario")
@@ -203,6 +208,10 @@ class PasswordChange(RequestBody):
 EXPERIMENT_DEFAULT_GRID = {"scenarios": list(SCENARIOS), "methods": ["vanilla", "learningflow"], "algorithms": ["ppo"]}
 GRID_CHOICES = {"scenarios": SCENARIOS, "methods": METHODS, "algorithms": ALGORITHMS}
 EVAL_SEED_MAX = 2**40  # reset seeds are arbitrary non-negative integers; this keeps them readable
+DEFAULT_BUDGETS = (500, 1000, 2000)  # equal budgets every method's policy is evaluated at (the paper's claim)
+EXPERIMENT_SELECT_LAST = 3  # each budget's policy: the best of the last 3 checkpoints on the validation seeds
+EXPERIMENT_REWARD_CANDIDATES = 2  # a reward revision is ranked against an alternative before it replaces the active one
+EXPERIMENT_RANK_EPISODES = 10  # short-evaluation episodes per candidate
 
 
 class ExperimentCreate(RequestBody):
@@ -232,6 +241,22 @@ class ExperimentCreate(RequestBody):
         default="auto", description="auto: every proposal approved by itself; manual: a person reviews the agents' runs"
     )
     agent_team: AgentTeam = "offline"
+    budgets: list[int] | None = Field(
+        default=None,
+        max_length=20,
+        description="episode budgets whose policies are evaluated (default: 500, 1000, 2000 below total_episodes, "
+        "and total_episodes, which is always one)",
+    )
+    selection: Selection = Field(
+        default_factory=lambda: Selection(last=EXPERIMENT_SELECT_LAST),
+        description="each budget's policy: the best of the last checkpoints within it on validation seeds",
+    )
+    reward_candidates: int = Field(
+        default=EXPERIMENT_REWARD_CANDIDATES, ge=1, le=16, description="K reward programs per round (agent methods)"
+    )
+    rank_episodes: int = Field(
+        default=EXPERIMENT_RANK_EPISODES, ge=1, le=1000, description="short evaluation per candidate"
+    )
 
     @field_validator("seeds")
     @classmethod
@@ -276,8 +301,25 @@ class ExperimentCreate(RequestBody):
                 f"the grid holds {self.run_count} runs (scenarios x methods x algorithms x seeds), over the limit of "
                 f"{limit} (LEARNINGFLOW_EXPERIMENT_MAX_RUNS): drop seeds or grid values"
             )
+        self._resolve_budgets()
         self._eval_seeds_disjoint()
         return self
+
+    def _resolve_budgets(self) -> None:
+        """Given budgets: each within the run, distinct; the total is always one. None: the paper's 500, 1000, 2000
+        below the total, and the total."""
+        if self.budgets is None:
+            self.budgets = [b for b in DEFAULT_BUDGETS if b < self.total_episodes] + [self.total_episodes]
+            return
+        wrong = [b for b in self.budgets if not 1 <= b <= self.total_episodes]
+        if wrong:
+            raise ValueError(
+                f"budgets {', '.join(map(str, wrong))} lie outside 1-{self.total_episodes} (total_episodes); "
+                "drop them or raise total_episodes"
+            )
+        if len(set(self.budgets)) != len(self.budgets):
+            raise ValueError("budgets must be distinct")
+        self.budgets = sorted({*self.budgets, self.total_episodes})
 
     @property
     def run_count(self) -> int:
@@ -287,11 +329,32 @@ class ExperimentCreate(RequestBody):
         """(scenario, density, first seed, last seed) of every evaluation cell of this experiment."""
         return seed_ranges(self.scenarios, self.eval_episodes, self.eval_seed)
 
+    def validation_seed_ranges(self) -> list[tuple[str, str, int, int]]:
+        """(scenario, density, first seed, last seed) of every validation cell (none when the latest checkpoint is
+        the policy)."""
+        if not self.selection.active:
+            return []
+        return seed_ranges(self.scenarios, self.selection.episodes, self.selection.seed)
+
     def _eval_seeds_disjoint(self) -> None:
-        """A run with seed s and T stages trains (and ranks rewards) on seeds s ... s + 1000 T - 1."""
+        """A run with seed s and T stages trains (and ranks rewards) on seeds s ... s + 1000 T - 1; the validation
+        seeds must be apart from both."""
+        for scenario, density, lo, hi in self.validation_seed_ranges():
+            for other_s, other_d, other_lo, other_hi in self.eval_seed_ranges():
+                if lo <= other_hi and other_lo <= hi:
+                    raise ValueError(
+                        f"selection.seed: the validation seeds of {scenario}/{density} ({lo}-{hi}) overlap the "
+                        f"evaluation seeds of {other_s}/{other_d} ({other_lo}-{other_hi}); move one of them"
+                    )
         stages = -(-self.total_episodes // self.stage_episodes)
         for seed in self.seeds:
             last = seed + SEED_STRIDE * stages - 1
+            for scenario, density, lo, hi in self.validation_seed_ranges():
+                if lo <= last and seed <= hi:
+                    raise ValueError(
+                        f"selection.seed: the validation seeds of {scenario}/{density} ({lo}-{hi}) overlap the "
+                        f"training seeds of seed {seed} ({seed}-{last}); move selection.seed above {last}"
+                    )
             for scenario, density, lo, hi in self.eval_seed_ranges():
                 if lo <= last and seed <= hi:
                     raise ValueError(

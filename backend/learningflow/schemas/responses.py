@@ -294,6 +294,10 @@ class EvaluationView(BaseModel):
     episodes_per_cell: int
     cells: list[dict[str, Any]]
     seconds: float
+    budget: int | None = Field(None, description="the episode budget whose policy this is (None: asked for by hand)")
+    selection: dict[str, Any] = Field(
+        default_factory=dict, description="how the checkpoint was chosen among the run's last ones ({}: the latest)"
+    )
     created_at: Timestamp
 
 

@@ -1,4 +1,5 @@
-"""Evaluate a run's latest checkpoint as the paper's S/C/TO matrix, one worker task per cell."""
+"""Evaluate a run's final policy (its selection rule over its checkpoints) as the paper's S/C/TO matrix, one worker
+task per cell."""
 
 from __future__ import annotations
 
@@ -22,7 +23,8 @@ def start_evaluation(run_id: int, body: EvaluationRequest) -> dict:
     except Exception as exc:  # broker away: put the run back with the reason instead of leaving it evaluating
         evaluations.fail(run_id, plan.previous_state, f"could not queue the evaluation: {exc}")
         raise HTTPException(503, f"could not queue the evaluation, try again when the broker answers: {exc}") from None
-    return {"run_id": run_id, "state": "evaluating", "cells": len(plan.jobs), "checkpoint": plan.checkpoint}
+    cells = len(plan.jobs) or len(plan.validation)  # the validation runs first when the run's rule compares checkpoints
+    return {"run_id": run_id, "state": "evaluating", "cells": cells, "checkpoint": plan.checkpoint}
 
 
 @router.get("/{run_id}/evaluations", response_model=list[EvaluationView])
