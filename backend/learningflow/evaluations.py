@@ -18,7 +18,7 @@ from learningflow import events
 from learningflow.rl.evaluation import EVAL_SEED_BASE, matrix_jobs
 from learningflow.rl.selection import Candidate, Selection, candidates, choose, validation_record
 from learningflow.runs import Conflict, WorkflowError, get_run, set_state
-from learningflow.sim.scenarios import SCENARIOS, get_scenario
+from learningflow.sim.scenarios import PAPER_SCENARIOS, get_scenario
 from learningflow.store.db import session_scope
 from learningflow.store.models import Checkpoint, Evaluation, RunState
 
@@ -60,7 +60,7 @@ def start(
         raise WorkflowError(str(exc)) from None
     request = {
         "episodes_per_cell": episodes_per_cell,
-        "scenarios": scenarios or list(SCENARIOS),
+        "scenarios": scenarios,
         "seed_base": seed_base,
         "budgets": budgets or [None],
     }
@@ -70,6 +70,8 @@ def start(
             raise Conflict(
                 f"run {run_id} is {run.state}; evaluate it when it is one of: {', '.join(sorted(EVALUABLE))}"
             )
+        if not request["scenarios"]:  # the paper's two scenarios, and the run's own
+            request["scenarios"] = list(dict.fromkeys([*PAPER_SCENARIOS, run.scenario]))
         plan = _plan(session, run, request, RunState(run.state))
         set_state(session, run, RunState.evaluating)
     events.announce(run_id)

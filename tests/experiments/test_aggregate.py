@@ -7,6 +7,8 @@ import math
 import pytest
 from learningflow.experiments.aggregate import (
     RunResult,
+    budget_tables,
+    budget_to_target,
     build_table,
     episodes_to_target,
     learning_curves,
@@ -159,3 +161,38 @@ def test_episodes_to_target_uses_the_last_hundred_target_mix_episodes():
     assert episodes_to_target(spaced) == 2 * 179 + 1
     assert episodes_to_target([(i, "success") for i in range(99)]) is None  # fewer than a window
     assert episodes_to_target([(i, "timeout") for i in range(500)]) is None
+
+
+def with_budgets(r: RunResult, by_budget: dict[int, int]) -> RunResult:
+    """The run with a policy of `by_budget[b]` % success (the rest collisions) in every density at budget b."""
+    r.budgets = {
+        b: {d: {"success": v, "collision": 100 - v, "timeout": 0} for d in DENSITIES} for b, v in by_budget.items()
+    }
+    return r
+
+
+def test_budget_tables_pair_each_budgets_policies_by_seed():
+    results = [
+        with_budgets(result(1, "vanilla", 0, 90), {500: 60, 1000: 80}),
+        with_budgets(result(2, "vanilla", 1, 90), {500: 70, 1000: 90}),
+        with_budgets(result(3, "learningflow", 0, 90), {500: 70, 1000: 80}),
+        with_budgets(result(4, "learningflow", 1, 90), {500: 90}),  # its 1000 not evaluated yet
+    ]
+    small, large = budget_tables(results, [1000, 500], DENSITIES)
+    assert (small["budget"], large["budget"]) == (500, 1000)
+    lf = row_of(small["table"]["rows"], "learningflow")
+    assert lf["cells"]["high"]["success"]["mean"] == 80.0 and lf["paired"]["high"]["success"]["mean"] == 15.0
+    assert row_of(small["table"]["rows"], "vanilla")["paired"] is None  # the baseline has no pair
+    assert row_of(large["table"]["rows"], "learningflow")["n"] == 1 and large["table"]["waiting"] == 1
+
+
+def test_budget_to_target_is_the_first_budget_reaching_eighty_percent_at_high_density():
+    results = [
+        with_budgets(result(1, "vanilla", 0, 90), {500: 60, 1000: 80, 2000: 95}),
+        with_budgets(result(2, "vanilla", 1, 90), {500: 70, 1000: 75, 2000: 79}),
+        with_budgets(result(3, "learningflow", 0, 90), {500: 85, 1000: 70, 2000: 90}),
+    ]
+    rows = {r["method"]: r for r in budget_to_target(results, [500, 1000, 2000])}
+    assert rows["vanilla"]["first_budget"] == [1000, None] and rows["vanilla"]["mean_budget"] == 1000.0
+    assert (rows["vanilla"]["reached"], rows["vanilla"]["runs"]) == (1, 2)
+    assert rows["learningflow"]["first_budget"] == [500]  # the first budget that got there, even if a later one fell

@@ -89,7 +89,11 @@ def test_tiny_experiment_trains_evaluates_and_fills_the_table(sqlite_stack, seco
     for run in detail["runs"]:
         (evaluation,) = stack.http.get(f"/api/runs/{run['id']}/evaluations").json()
         assert {c["scenario"] for c in evaluation["cells"]} == {"merging"}
-        assert evaluation["episodes_per_cell"] == 2
+        assert evaluation["episodes_per_cell"] == 2 and evaluation["budget"] == 4
+        # the experiments' rule: the better of the two checkpoints on the validation seeds (a chord of its own)
+        chosen = evaluation["selection"]
+        assert [c["stage_index"] for c in chosen["candidates"]] == [0, 1] and chosen["chosen_stage"] in (0, 1)
+        assert evaluation["checkpoint"].endswith(f"stage{chosen['chosen_stage']}.zip")
         page = stack.http.get(f"/runs/{run['id']}")  # an ordinary run page, linked back to its experiment
         assert page.status_code == 200 and f'href="/experiments/{eid}"' in page.text
     assert detail["eval_seeds"][0] == {
@@ -113,6 +117,7 @@ def test_tiny_experiment_trains_evaluates_and_fills_the_table(sqlite_stack, seco
 
     md = stack.http.get(f"/experiments/{eid}/report.md")
     assert md.status_code == 200 and "## Table I" in md.text and "| Merging | LearningFlow | PPO | 2 |" in md.text
+    assert "| 4 | Merging | LearningFlow | PPO | 2 |" in md.text  # the budget table (its one budget, the total)
     html = stack.http.get(f"/experiments/{eid}/report.html").text
     assert "Plotly" in html and 'id="table-one"' in html and "<script src=" not in html  # self-contained
     pdf = stack.http.get(f"/experiments/{eid}/report.pdf", timeout=120)

@@ -3,6 +3,7 @@ and evaluated by the recovery sweep when the worker that finished them died befo
 
 from __future__ import annotations
 
+import pytest
 from learningflow import runs
 from learningflow.cli.train import LocalDispatcher
 from learningflow.experiments.lifecycle import control_experiment, create_experiment, due_for_evaluation, evaluate_due
@@ -29,7 +30,7 @@ def test_runs_are_created_together_and_a_finished_run_is_evaluated_by_the_sweep(
     local = LocalDispatcher()  # the first run trains to the end in this process; the worker "dies" after it
     runs.plan(rows[0].id, local)
     local.drain()
-    assert [rid for rid, _, _ in due_for_evaluation()] == [rows[0].id]  # done, never evaluated
+    assert [(d[0], d[3]) for d in due_for_evaluation()] == [(rows[0].id, [2])]  # done, its one budget not evaluated
     assert evaluate_due() == [rows[0].id]  # the sweep's call: fanned out to the (filesystem) broker
     with session_scope() as session:
         assert session.get(Run, rows[0].id).state == "evaluating"
@@ -37,3 +38,75 @@ def test_runs_are_created_together_and_a_finished_run_is_evaluated_by_the_sweep(
 
     stopped = control_experiment(experiment.id, "stop", "tester", recorder)
     assert stopped["applied"] == [rows[1].id]  # the run still training; the evaluating one is left alone
+
+
+def test_each_budget_gets_the_best_of_its_last_checkpoints_on_the_validation_seeds(data_dir):
+    """The whole evaluation flow in this process (the worker tasks' bodies): validation, choice, one matrix per
+    budget, stored with how its checkpoint was chosen."""
+    from dataclasses import asdict
+
+    from learningflow import evaluations
+    from learningflow.rl.evaluation import evaluate_cell
+    from learningflow.store.models import Checkpoint, Evaluation
+
+    spec = {**SPEC, "seeds": [3], "total_episodes": 6, "budgets": [4], "selection": {"last": 2, "episodes": 1}}
+    experiment = create_experiment(ExperimentCreate(**spec, eval_episodes=1), "tester", RecordingDispatcher())
+    assert experiment.spec["budgets"] == [4, 6]  # the total is always a budget
+    with session_scope() as session:
+        (run,) = session.exec(select(Run).where(Run.experiment_id == experiment.id)).all()
+    assert run.selection == {"last": 2, "episodes": 1, "seed": experiment.spec["selection"]["seed"]}
+    local = LocalDispatcher()
+    runs.plan(run.id, local)
+    local.drain()  # three stages of two episodes: checkpoints after 2, 4 and 6 episodes
+
+    (due,) = due_for_evaluation()
+    plan = evaluations.start(run.id, 1, ["merging"], experiment.spec["eval_seed"], budgets=due[3])
+    # budget 4 compares the checkpoints after 2 and 4 episodes, budget 6 those after 4 and 6: three to validate
+    assert len(plan.validation) == 3 * 4 and plan.targets == [] and plan.checkpoint == ""
+    assert {j["seed"] for j in plan.validation} == {
+        experiment.spec["selection"]["seed"] + 100_000 * k for k in range(4)
+    }
+    cells = [asdict(evaluate_cell(**job)) for job in plan.validation]
+    evaluations.record_validation(run.id, plan.validation, cells)
+    done = evaluations.complete(plan)
+    assert [t["budget"] for t in done.targets] == [4, 6] and len(done.jobs) == 2 * 4
+    for target in done.targets:
+        record = target["selection"]
+        best = max(reversed(record["candidates"]), key=lambda c: c["success"])
+        assert record["chosen_stage"] == best["stage_index"] and len(record["candidates"]) == 2
+        assert target["checkpoint"].endswith(f"stage{record['chosen_stage']}.zip")
+    evaluations.finish(run.id, done.previous_state, done.targets, [asdict(evaluate_cell(**j)) for j in done.jobs])
+
+    with session_scope() as session:
+        stored = session.exec(select(Evaluation).where(Evaluation.run_id == run.id)).all()
+        validated = session.exec(select(Checkpoint).where(Checkpoint.run_id == run.id)).all()
+        assert session.get(Run, run.id).state == "done"
+    assert sorted(e.budget for e in stored) == [4, 6] and all(len(e.cells) == 4 for e in stored)
+    assert all(c.validation and c.validation["episodes"] == 1 for c in validated)
+    assert due_for_evaluation() == []  # every budget evaluated
+    final = evaluations.final_checkpoint(run.id)
+    assert final is not None and final[1]["chosen_stage"] in (1, 2)
+
+
+@pytest.mark.parametrize(
+    ("change", "message"),
+    [
+        ({"budgets": [0]}, "budgets 0 lie outside 1-6"),
+        ({"budgets": [4, 4]}, "budgets must be distinct"),
+        ({"selection": {"last": 2, "episodes": 1, "seed": 3_000_000_000}}, "validation seeds of merging/empty"),
+        ({"selection": {"last": 2, "episodes": 1, "seed": 5}}, "overlap the training seeds of seed 4"),
+        ({"selection": {"last": 0}}, "greater than or equal to 1"),
+        ({"selection": {"best": 2}}, "Extra inputs are not permitted"),
+    ],
+)
+def test_bad_budgets_and_selections_say_what_to_fix(change, message):
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match=message):
+        ExperimentCreate(**{**SPEC, "total_episodes": 6, **change})
+
+
+def test_default_budgets_are_the_papers_below_the_total():
+    assert ExperimentCreate(**{**SPEC, "total_episodes": 1500}).budgets == [500, 1000, 1500]
+    assert ExperimentCreate(**{**SPEC, "total_episodes": 2000}).budgets == [500, 1000, 2000]
+    assert ExperimentCreate(**{**SPEC, "total_episodes": 300}).budgets == [300]

@@ -68,3 +68,39 @@ def test_applied_on_reset_without_rebuild():
 def test_eps_out_of_range_is_refused():
     with pytest.raises(ValueError, match="eps must be in"):
         EpsGreedyCurriculum(CellEcho(), CurriculumCell(), 1.5, seed=0)
+
+
+def test_rehearsal_replays_its_share_of_the_non_eps_episodes():
+    approved = CurriculumCell(density="low", motion="normal")
+    rehearsed = [CurriculumCell(density="high", motion="random"), CurriculumCell(density="medium", motion="random")]
+    env = EpsGreedyCurriculum(CellEcho(), approved, 0.2, seed=7, rehearsal=rehearsed, rehearsal_share=0.3)
+    n = 10_000
+    counts = collections.Counter()
+    for _ in range(n):
+        _, info = env.reset()
+        counts["eps" if info["eps_pick"] else info["cell"]] += 1
+    replayed = counts["high/random"] + counts["medium/random"]
+    expected = n * 0.8 * 0.3  # 30% of the 80% not picked by eps
+    assert abs(replayed - expected) <= 4 * np.sqrt(n * 0.24 * 0.76)
+    assert abs(counts["high/random"] - counts["medium/random"]) <= 4 * np.sqrt(replayed / 2)  # uniform over the cells
+    assert abs(counts["eps"] - n * 0.2) <= 4 * np.sqrt(n * 0.16)  # eps unchanged
+
+
+def test_no_rehearsal_draws_exactly_as_plain_eps_greedy():
+    """Runs without a rehearsal keep their cell sequence (and so their trajectories) bit for bit."""
+    approved = CurriculumCell(density="low", motion="normal")
+    plain = EpsGreedyCurriculum(CellEcho(), approved, 0.3, seed=11)
+    zero = EpsGreedyCurriculum(CellEcho(), approved, 0.3, seed=11, rehearsal=target_mix(), rehearsal_share=0.0)
+    assert [plain.reset()[1]["cell"] for _ in range(500)] == [zero.reset()[1]["cell"] for _ in range(500)]
+
+
+def test_a_bad_rehearsal_is_refused_with_what_to_fix():
+    from learningflow.rl.curriculum import Rehearsal
+
+    with pytest.raises(ValueError, match=r"rehearsal share must be in \[0, 0.5\] with cells"):
+        EpsGreedyCurriculum(CellEcho(), CurriculumCell(), 0.1, seed=0, rehearsal=target_mix(), rehearsal_share=0.7)
+    with pytest.raises(ValueError, match="needs at least one cell"):
+        Rehearsal(share=0.2)
+    with pytest.raises(ValueError, match="repeated: low/normal"):
+        Rehearsal(cells=("low/normal", "low/normal"), share=0.2)
+    assert Rehearsal(cells=("low/normal",), share=0.2).without("low/normal") == Rehearsal()

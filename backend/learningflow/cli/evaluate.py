@@ -12,12 +12,14 @@ from rich.table import Table
 from learningflow.cli.consoles import console
 from learningflow.sim.curriculum import DENSITIES
 from learningflow.sim.outcomes import OUTCOMES
-from learningflow.sim.scenarios import SCENARIOS
+from learningflow.sim.scenarios import PAPER_SCENARIOS, SCENARIOS
 
 if TYPE_CHECKING:  # torch and SB3 load only when a matrix is run: every other command starts fast
     from learningflow.rl.evaluation import EvalMatrix
 
-_SCENARIO_HELP = f"Scenario(s) to test; repeat the option. Default: all ({', '.join(SCENARIOS)})."
+_SCENARIO_HELP = (
+    f"Scenario(s) to test, of {', '.join(SCENARIOS)}; repeat the option. Default: {', '.join(PAPER_SCENARIOS)}."
+)
 _DENSITY_HELP = f"Densities to test; repeat the option. Default: all ({', '.join(DENSITIES)})."
 _CONTROLLER_HELP = "Low-level controller: mpc (the paper's) or highway (highway-env's, fast; for smoke checks)."
 _DENSITY_TITLES = {"empty": "Empty", "low": "Low Density", "medium": "Medium Density", "high": "High Density"}
@@ -125,7 +127,7 @@ def evaluate(
     try:
         matrix = evaluate_matrix(
             checkpoint,
-            scenarios=list(scenario or SCENARIOS),
+            scenarios=list(scenario or PAPER_SCENARIOS),
             densities=list(density or DENSITIES),
             episodes=episodes,
             processes=processes or None,

@@ -61,6 +61,7 @@ def proposal_view(proposal: Proposal, run: Run, failure_id: int | None = None) -
         "recoverable": failure_id is not None and proposal.id == failure_id,
         "team_label": proposal.team_label,
         "curriculum_cell": proposal.curriculum_cell,
+        "rehearsal": dict(proposal.rehearsal or {}),
         "curriculum_analysis": proposal.curriculum_analysis,
         "curriculum_rationale": proposal.curriculum_rationale,
         "reward_analysis": proposal.reward_analysis,

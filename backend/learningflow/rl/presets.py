@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from pydantic import BaseModel, ConfigDict
 
-from learningflow.sim.scenarios import SCENARIOS
+from learningflow.sim.scenarios import PAPER_SCENARIOS
 
 
 class MethodPreset(BaseModel):
@@ -63,7 +63,7 @@ class GridPreset(BaseModel):
     label: str
     methods: tuple[str, ...]
     algorithms: tuple[str, ...]
-    scenarios: tuple[str, ...] = tuple(SCENARIOS)
+    scenarios: tuple[str, ...] = PAPER_SCENARIOS
 
 
 GRID_PRESETS: dict[str, GridPreset] = {

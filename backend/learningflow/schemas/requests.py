@@ -12,7 +12,7 @@ from learningflow.rl.schedule import REWARD_INTERVAL, SEED_STRIDE, STAGE_EPISODE
 from learningflow.rl.selection import Selection
 from learningflow.rl.settings import ALGORITHMS, Algorithm, EpsSchedule
 from learningflow.settings import get_settings
-from learningflow.sim.scenarios import SCENARIOS
+from learningflow.sim.scenarios import PAPER_SCENARIOS, SCENARIOS
 from learningflow.store.models import Role
 
 AgentTeam = Literal["offline", "openai", "replay"]  # learningflow.agents.registry.TEAMS
@@ -205,7 +205,11 @@ class PasswordChange(RequestBody):
     new_password: str = Field(min_length=PASSWORD_MIN_LENGTH, max_length=PASSWORD_MAX_LENGTH)
 
 
-EXPERIMENT_DEFAULT_GRID = {"scenarios": list(SCENARIOS), "methods": ["vanilla", "learningflow"], "algorithms": ["ppo"]}
+EXPERIMENT_DEFAULT_GRID = {
+    "scenarios": list(PAPER_SCENARIOS),
+    "methods": ["vanilla", "learningflow"],
+    "algorithms": ["ppo"],
+}
 GRID_CHOICES = {"scenarios": SCENARIOS, "methods": METHODS, "algorithms": ALGORITHMS}
 EVAL_SEED_MAX = 2**40  # reset seeds are arbitrary non-negative integers; this keeps them readable
 DEFAULT_BUDGETS = (500, 1000, 2000)  # equal budgets every method's policy is evaluated at (the paper's claim)

@@ -84,6 +84,9 @@ class ProposalView(BaseModel):
     recoverable: bool = Field(description="a failed round a reviewer can re-plan or approve with their own reward")
     team_label: str
     curriculum_cell: str
+    rehearsal: dict[str, Any] = Field(
+        default_factory=dict, description="cells replayed beside curriculum_cell and their share ({}: none)"
+    )
     curriculum_analysis: str
     curriculum_rationale: str
     reward_analysis: str

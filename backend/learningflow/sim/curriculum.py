@@ -75,11 +75,16 @@ def difficulty(cell: CurriculumCell) -> int:
 VEHICLE_COUNTS: dict[str, dict[str, int]] = {
     "merging": {"empty": 0, "low": 2, "medium": 4, "high": 8},
     "overtaking": {"empty": 0, "low": 1, "medium": 2, "high": 3},
+    # the harder settings, calibrated so vanilla PPO lands near the paper's vanilla row (docs/results.md)
+    "merging_hard": {"empty": 0, "low": 3, "medium": 6, "high": 10},
+    "overtaking_hard": {"empty": 0, "low": 2, "medium": 3, "high": 5},
 }
 
 _WHERE = {
     "merging": "on the two main-road lanes nearest the on-ramp",
     "overtaking": "ahead of the ego vehicle on the multi-lane road",
+    "merging_hard": "on the two main-road lanes nearest the on-ramp",
+    "overtaking_hard": "ahead of the ego vehicle on the multi-lane road",
 }
 
 _MOTION_WORDS = {

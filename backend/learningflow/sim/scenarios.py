@@ -35,6 +35,7 @@ class ScenarioSpec:
     max_steps: int  # policy steps before a timeout
     route_length: float  # m, longest distance from a start position to the target
     env_id: str  # gymnasium id
+    reward: str = ""  # whose manual reward it uses ("": its own)
 
 
 SCENARIOS: dict[str, ScenarioSpec] = {
@@ -70,6 +71,30 @@ SCENARIOS: dict[str, ScenarioSpec] = {
 }
 
 
+SCENARIOS["merging_hard"] = ScenarioSpec(
+    name="merging_hard",
+    description=SCENARIOS["merging"].description.replace(
+        "Surrounding vehicles drive on the two main lanes",
+        "Surrounding vehicles drive close together at 90-100% of the limit on the two main lanes",
+    ),
+    vehicle_counts=VEHICLE_COUNTS["merging_hard"],
+    max_steps=SCENARIOS["merging"].max_steps,
+    route_length=SCENARIOS["merging"].route_length,
+    env_id=ENV_IDS["merging_hard"],
+    reward="merging",
+)
+SCENARIOS["overtaking_hard"] = ScenarioSpec(
+    name="overtaking_hard",
+    description=SCENARIOS["overtaking"].description.replace("at 40-70% of the limit", "at 50-80% of the limit"),
+    vehicle_counts=VEHICLE_COUNTS["overtaking_hard"],
+    max_steps=SCENARIOS["overtaking"].max_steps,
+    route_length=SCENARIOS["overtaking"].route_length,
+    env_id=ENV_IDS["overtaking_hard"],
+    reward="overtaking",
+)
+PAPER_SCENARIOS: tuple[str, ...] = ("merging", "overtaking")  # the defaults; the *_hard settings are opt-in
+
+
 def get_scenario(name: str) -> ScenarioSpec:
     """Look a scenario up; the error lists the valid names."""
     try:
@@ -85,8 +110,8 @@ def scenario_description(name: str) -> str:
 
 def default_reward_code(name: str) -> str:
     """The hand-written manual reward of a scenario, as Python source."""
-    get_scenario(name)
-    return default_reward_source(name)
+    spec = get_scenario(name)
+    return default_reward_source(spec.reward or name)
 
 
 def make_env(

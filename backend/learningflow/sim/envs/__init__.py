@@ -1,15 +1,12 @@
-"""The paper's scenarios as highway-env subclasses, registered as gymnasium ids."""
+"""The paper's scenarios (and their harder settings) as highway-env subclasses, registered as gymnasium ids."""
 
 import gymnasium as gym
 
-from learningflow.sim.envs.merging import MergingEnv
-from learningflow.sim.envs.overtaking import OvertakingEnv
+from learningflow.sim.envs.merging import MergingEnv, MergingHardEnv
+from learningflow.sim.envs.overtaking import OvertakingEnv, OvertakingHardEnv
 
-ENV_IDS: dict[str, str] = {
-    "merging": "learningflow/merging-v0",
-    "overtaking": "learningflow/overtaking-v0",
-}
-ENV_CLASSES = {"merging": MergingEnv, "overtaking": OvertakingEnv}
+ENV_CLASSES = {cls.SCENARIO: cls for cls in (MergingEnv, OvertakingEnv, MergingHardEnv, OvertakingHardEnv)}
+ENV_IDS: dict[str, str] = {name: f"learningflow/{name.replace('_', '-')}-v0" for name in ENV_CLASSES}
 
 
 def register_envs() -> None:
@@ -22,4 +19,12 @@ def register_envs() -> None:
 
 register_envs()
 
-__all__ = ["ENV_CLASSES", "ENV_IDS", "MergingEnv", "OvertakingEnv", "register_envs"]
+__all__ = [
+    "ENV_CLASSES",
+    "ENV_IDS",
+    "MergingEnv",
+    "MergingHardEnv",
+    "OvertakingEnv",
+    "OvertakingHardEnv",
+    "register_envs",
+]

@@ -52,6 +52,7 @@ class LearningFlowEnv(AbstractEnv):
     """highway-env env with the paper's observation, action, MPC executor and outcomes."""
 
     SCENARIO = ""
+    REWARD = ""  # the manual reward's file (default_rewards/<REWARD>.py); "": the scenario's own
     CONFIG_DEFAULTS: dict = {}
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
 
@@ -70,7 +71,7 @@ class LearningFlowEnv(AbstractEnv):
     ):
         self.cfg: ScenarioConfig = validate_config(ScenarioConfig, config, self.CONFIG_DEFAULTS)
         self.cell = as_cell(cell)
-        self.reward_fn = reward_fn or load_default_reward(self.SCENARIO)
+        self.reward_fn = reward_fn or load_default_reward(self.REWARD or self.SCENARIO)
         self.controller = MPCController(mpc_config_for(self.cfg)) if self.cfg.low_level == "mpc" else None
         self._episode_steps = 0
         super().__init__(

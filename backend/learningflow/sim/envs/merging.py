@@ -100,3 +100,15 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
 
     def on_target_lane(self, path_id: int) -> bool:
         return path_id == self.TARGET_PATH
+
+
+class MergingHardEnv(MergingEnv):
+    """Merging with the paper's difficulty (calibrated with vanilla PPO only, docs/results.md): denser traffic
+    (3/6/10 vehicles), driving at 90-100% of the limit in tighter platoons around the merge section, so gaps are
+    short and close fast. Same road, ego, reward and success as `merging`."""
+
+    SCENARIO = "merging_hard"
+    REWARD = "merging"
+    TRAFFIC_SPAN = (-30.0, 160.0)  # m, traffic concentrated around the ego's merge point
+    TRAFFIC_SPEED = (0.9, 1.0)  # x v_limit
+    MIN_GAP = 15.0  # m, centre to centre: about two car lengths of gap

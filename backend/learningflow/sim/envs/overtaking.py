@@ -68,3 +68,15 @@ class OvertakingEnv(LearningFlowEnv):
                     style_for(self.cell, rng),
                     self.traffic_class,
                 )
+
+
+class OvertakingHardEnv(OvertakingEnv):
+    """Overtaking with the paper's difficulty (calibrated with vanilla PPO only, docs/results.md): more vehicles
+    ahead (2/3/5), closer together and less slow (50-80% of the limit), so passing needs gaps in busier lanes.
+    Same road, ego, reward and success as `overtaking`."""
+
+    SCENARIO = "overtaking_hard"
+    REWARD = "overtaking"
+    AHEAD = (25.0, 140.0)  # m
+    TRAFFIC_SPEED = (0.5, 0.8)  # x v_limit
+    MIN_GAP = 20.0  # m

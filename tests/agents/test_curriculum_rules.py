@@ -1,0 +1,137 @@
+"""The rule-based team's curriculum: given this memory, this decision, with this rationale."""
+
+from __future__ import annotations
+
+import pytest
+from learningflow.agents.curriculum_rules import (
+    MASTERED_AT,
+    PROGRESSION,
+    REHEARSAL_SHARE,
+    TARGET_MIX,
+    evidence,
+    plan_curriculum,
+    wilson_lower,
+)
+from learningflow.agents.memory import Memory, summarize_stage
+from learningflow.agents.offline import OfflineTeam
+from learningflow.agents.team import PlanningContext, plan_proposal
+from learningflow.sim.scenarios import default_reward_code
+
+
+def stage(index: int, cell: str, played: dict[str, tuple[int, int, int]]):
+    """A stage trained on `cell` whose episodes were played as {cell: (successes, collisions, timeouts)}."""
+    episodes = [
+        {"outcome": outcome, "ret": 0.0, "components": {}, "cell": c}
+        for c, counts in played.items()
+        for outcome, n in zip(("success", "collision", "timeout"), counts, strict=True)
+        for _ in range(n)
+    ]
+    return summarize_stage(index, cell, episodes)
+
+
+def memory(*stages) -> Memory:
+    return Memory(scenario="merging", stages=list(stages))
+
+
+def test_wilson_bound_asks_more_of_few_episodes():
+    assert wilson_lower(0, 0) == 0.0
+    assert wilson_lower(9, 10) < wilson_lower(90, 100) < 0.9  # the same 90%, more sure with more episodes
+    # by hand, z = 1.2816: (0.9 + z^2/200 - z sqrt(0.0009 + z^2/40000)) / (1 + z^2/100) = 0.8549
+    assert wilson_lower(90, 100) == pytest.approx(0.8549, abs=1e-3)
+    assert wilson_lower(4, 4) < MASTERED_AT <= wilson_lower(20, 20)  # four straight successes are not enough
+
+
+def test_a_new_policy_starts_on_the_easiest_cell_and_rehearses_the_target_mix():
+    plan = plan_curriculum(memory())
+    assert (plan.verdict, plan.cell) == ("start", "empty/normal")
+    assert plan.rehearsal.cells == tuple(TARGET_MIX) and plan.rehearsal.share == REHEARSAL_SHARE
+    assert "start on the easiest cell" in plan.lines[0] and "Rehearsal: 30%" in plan.lines[-1]
+
+
+def test_evidence_pools_every_cell_played_over_the_window():
+    m = memory(
+        stage(0, "empty/normal", {"empty/normal": (10, 10, 0)}),  # outside the window of 3
+        stage(1, "empty/normal", {"empty/normal": (40, 10, 0), "high/random": (1, 4, 0)}),
+        stage(2, "empty/normal", {"empty/normal": (45, 5, 0)}),
+        stage(3, "empty/normal", {"empty/normal": (50, 0, 0), "high/random": (2, 3, 0)}),
+    )
+    ev = evidence(m.stages)
+    assert ev["empty/normal"].episodes == 150 and ev["empty/normal"].success == pytest.approx(135 / 150)
+    assert ev["high/random"].episodes == 10 and ev["high/random"].collision == pytest.approx(0.7)
+
+
+def test_a_mastered_cell_advances_along_the_path():
+    plan = plan_curriculum(memory(stage(0, "empty/normal", {"empty/normal": (95, 5, 0)})))
+    assert (plan.verdict, plan.cell) == ("advance", "low/normal")
+    assert any("empty/normal is mastered (success lower bound" in line for line in plan.lines)
+    assert "empty/normal" in plan.rehearsal.cells  # mastered most recently: rehearsed beside the target mix
+
+
+def test_one_good_stage_of_few_episodes_does_not_count_as_mastered():
+    plan = plan_curriculum(memory(stage(0, "low/normal", {"low/normal": (4, 0, 0)})))
+    assert (plan.verdict, plan.cell) == ("hold", "low/normal")
+    assert any("not mastered yet (success lower bound 71% < 75%)" in line for line in plan.lines)
+
+
+def test_cells_the_rehearsal_already_proved_are_skipped():
+    played = {"low/normal": (90, 5, 0), "low/random": (40, 0, 0), "medium/normal": (3, 7, 0)}
+    plan = plan_curriculum(memory(stage(0, "low/normal", played)))
+    assert (plan.verdict, plan.cell) == ("advance", "medium/normal")
+    assert "Skipped as already mastered: low/random." in plan.lines
+
+
+def test_collisions_dominating_step_back():
+    plan = plan_curriculum(memory(stage(0, "medium/normal", {"medium/normal": (20, 70, 10)})))
+    assert (plan.verdict, plan.cell) == ("step_back", "low/random")
+    assert any("below 30% with collisions dominating: step back to low/random" in line for line in plan.lines)
+
+
+def test_rising_collisions_on_the_same_cell_step_back():
+    m = memory(
+        stage(0, "medium/normal", {"medium/normal": (70, 20, 10)}),
+        stage(1, "medium/normal", {"medium/normal": (55, 35, 10)}),
+    )
+    plan = plan_curriculum(m)
+    assert (plan.verdict, plan.cell) == ("step_back", "low/random")
+    assert any("Collisions on medium/normal rose from 20% to 35%" in line for line in plan.lines)
+    steady = memory(
+        stage(0, "medium/normal", {"medium/normal": (70, 20, 10)}),
+        stage(1, "medium/normal", {"medium/normal": (65, 25, 10)}),  # +5 points: below the rise that counts
+    )
+    assert plan_curriculum(steady).verdict == "hold"
+
+
+def test_once_the_path_is_done_the_weakest_target_cell_is_trained():
+    played = {"high/random": (95, 5, 0), "medium/random": (12, 8, 0), "low/random": (20, 0, 0)}
+    plan = plan_curriculum(memory(stage(0, "high/random", played)))
+    assert (plan.verdict, plan.cell) == ("review", "empty/random")  # unplayed counts as 0; ties go to the harder
+    played["empty/random"] = (20, 0, 0)
+    plan = plan_curriculum(memory(stage(0, "high/random", played)))
+    assert (plan.verdict, plan.cell) == ("review", "medium/random")
+    assert "high/random" in plan.rehearsal.cells and "medium/random" not in plan.rehearsal.cells
+    assert any("The path is done (high/random mastered)" in line for line in plan.lines)
+
+
+def test_the_path_is_density_first_and_ends_on_the_target_task():
+    assert PROGRESSION[0] == "empty/normal" and PROGRESSION[-1] == "high/random"
+    densities = [c.split("/")[0] for c in PROGRESSION]
+    assert densities == sorted(densities, key=["empty", "low", "medium", "high"].index)
+
+
+def test_the_offline_team_proposes_the_plan_with_its_rehearsal_and_says_why():
+    m = memory(stage(0, "empty/normal", {"empty/normal": (95, 5, 0)}))
+    ctx = PlanningContext(
+        scenario="merging",
+        stage_index=1,
+        total_stages=5,
+        memory=m,
+        active_reward_code=default_reward_code("merging"),
+        eps=0.2,
+        dry_run=False,
+        reward_due=False,
+    )
+    draft = plan_proposal(ctx, OfflineTeam())
+    assert draft.cell == "low/normal" and draft.rehearsal["share"] == REHEARSAL_SHARE
+    assert set(draft.rehearsal["cells"]) == {*TARGET_MIX, "empty/normal"}
+    assert "Advance to low/normal" in draft.curriculum_rationale
+    assert "empty/normal is mastered" in draft.curriculum_analysis
