@@ -135,3 +135,38 @@ def test_the_offline_team_proposes_the_plan_with_its_rehearsal_and_says_why():
     assert set(draft.rehearsal["cells"]) == {*TARGET_MIX, "empty/normal"}
     assert "Advance to low/normal" in draft.curriculum_rationale
     assert "empty/normal is mastered" in draft.curriculum_analysis
+
+
+def test_a_stage_that_masters_its_cell_advances_even_if_older_stages_drag_the_window_down():
+    m = memory(
+        stage(0, "empty/normal", {"empty/normal": (40, 60, 0)}),
+        stage(1, "empty/normal", {"empty/normal": (95, 5, 0)}),
+    )
+    assert evidence(m.stages)["empty/normal"].lower < MASTERED_AT  # pooled: 67% of 200
+    assert (plan_curriculum(m).verdict, plan_curriculum(m).cell) == ("advance", "low/normal")
+
+
+def test_a_plateau_moves_on_after_three_stages_without_gain():
+    flat = [stage(i, "high/normal", {"high/normal": (60 + i, 40 - i, 0)}) for i in range(3)]
+    plan = plan_curriculum(memory(*flat))
+    assert (plan.verdict, plan.cell) == ("advance", "high/random")
+    assert any("high/normal has plateaued: success 60% -> 62% over its last 3 stages" in line for line in plan.lines)
+    rising = [stage(i, "high/normal", {"high/normal": (50 + 10 * i, 50 - 10 * i, 0)}) for i in range(3)]
+    assert plan_curriculum(memory(*rising)).verdict == "hold"  # still improving: more of it helps
+
+
+def test_no_second_step_back_in_a_row():
+    m = memory(
+        stage(0, "medium/normal", {"medium/normal": (20, 80, 0)}),  # stepped back to low/random after this
+        stage(1, "low/random", {"low/random": (20, 80, 0)}),
+    )
+    plan = plan_curriculum(m)
+    assert (plan.verdict, plan.cell) == ("hold", "low/random")
+    assert any("no second step back in a row" in line for line in plan.lines)
+
+
+def test_review_repicks_the_weakest_target_cell_every_stage():
+    mastered_final = stage(0, "high/random", {"high/random": (95, 5, 0), "low/random": (20, 0, 0)})
+    weak_medium = stage(1, "medium/random", {"medium/random": (30, 20, 0), "empty/random": (20, 0, 0)})
+    plan = plan_curriculum(memory(mastered_final, weak_medium))
+    assert (plan.verdict, plan.cell) == ("review", "medium/random")  # still the weakest: not held, re-picked

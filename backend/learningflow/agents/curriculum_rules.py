@@ -3,12 +3,15 @@
 Every rule is stated with its numbers in `CurriculumPlan.lines`, which the analysis shows word for word:
 - evidence per cell pools the episodes played on it (approved, rehearsed or eps-picked) in the last WINDOW stages,
   so one lucky or unlucky stage decides nothing alone;
-- a cell is mastered when the Wilson lower bound of its success rate (one-sided 90%) reaches MASTERED_AT, so a
+- a cell is mastered when the Wilson lower bound of its success rate (one-sided 90%) reaches MASTERED_AT, on the
+  window or on the last stage alone (a policy that just got better is not held back by its older episodes), so a
   rate from few episodes needs to be higher than one from many;
 - advance to the first cell further along the path that is not mastered (cells the rehearsal already proved are
-  skipped); once the last cell has been mastered, train the weakest target-mix cell;
+  skipped); once the last cell has been mastered, train the weakest target-mix cell, re-picked every stage;
 - step back when success is below STEP_BACK_AT with collisions dominating, or when collisions on the cell rose by
-  COLLISION_RISE or more since the previous stage on it;
+  COLLISION_RISE or more since the previous stage on it, but never twice in a row (no sliding down the path);
+- move on after PLATEAU_STAGES stages on one cell that gained less than PLATEAU_GAIN success: more of the same
+  cell is not helping, and the budget is better spent further along;
 - rehearse REHEARSAL_SHARE of the non-eps episodes on the target mix and the cells mastered most recently, so the
   final task is seen from the start and what was learnt is not forgotten.
 """
@@ -26,6 +29,8 @@ Z = 1.2816  # one-sided 90% normal quantile of the Wilson bound
 MASTERED_AT = 0.75  # Wilson lower bound of success at which a cell counts as mastered
 STEP_BACK_AT = 0.3  # success below which (collisions dominating) the policy steps back
 COLLISION_RISE = 0.10  # collision-rate rise on the same cell, stage to stage, that steps back
+PLATEAU_STAGES = 3  # stages held on one cell after which a plateau moves on
+PLATEAU_GAIN = 0.05  # success gain over those stages below which the cell has plateaued
 REHEARSAL_SHARE = 0.3  # share of the non-eps episodes replaying the rehearsal cells
 RECENT_MASTERED = 2  # mastered path cells rehearsed beside the target mix
 
@@ -114,9 +119,14 @@ class CurriculumPlan:
     lines: list[str] = field(default_factory=list)
 
 
+def mastered_cells(stages: list[StageSummary]) -> set[str]:
+    """Cells mastered on the window, or on the last stage alone."""
+    return {c for window in (WINDOW, 1) for c, e in evidence(stages, window).items() if e.mastered}
+
+
 def ever_mastered(stages: list[StageSummary]) -> list[str]:
-    """Path cells that were mastered at some point (judged on the window ending at each stage), in path order."""
-    seen = {c for i in range(1, len(stages) + 1) for c, e in evidence(stages[:i]).items() if e.mastered}
+    """Path cells that were mastered at some point (judged after each stage), in path order."""
+    seen = set().union(*(mastered_cells(stages[:i]) for i in range(1, len(stages) + 1)))
     return [c for c in PROGRESSION if c in seen]
 
 
@@ -142,6 +152,21 @@ def _collision_rise(stages: list[StageSummary], cell: str) -> tuple[float, float
     return (before, now) if now - before >= COLLISION_RISE else None
 
 
+def _plateau(stages: list[StageSummary], cell: str) -> tuple[float, float] | None:
+    """Success on `cell` at the start and end of its last PLATEAU_STAGES stages, when they are the latest stages
+    and gained less than PLATEAU_GAIN."""
+    last = stages[-PLATEAU_STAGES:]
+    if len(last) < PLATEAU_STAGES or any(s.cell != cell for s in last):
+        return None
+    first, now = (s.rates_by_cell.get(cell, s.rates)["success"] for s in (last[0], last[-1]))
+    return (first, now) if now - first < PLATEAU_GAIN else None
+
+
+def _stepped_back(stages: list[StageSummary]) -> bool:
+    """Whether the last stage's cell came from a step back (it lies before the cell of the stage before it)."""
+    return len(stages) >= 2 and position(stages[-1].cell) < position(stages[-2].cell)
+
+
 def plan_curriculum(memory: Memory) -> CurriculumPlan:
     """The next stage's cell and rehearsal from the memory's last WINDOW stages (see the module docstring)."""
     stages = memory.stages
@@ -158,25 +183,38 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
         f"Evidence over the last {min(WINDOW, len(stages))} stage(s): " + "; ".join(e.words() for e in ev.values())
     ]
     rise = _collision_rise(stages, current)
-    if cur.success < STEP_BACK_AT and cur.collision >= cur.timeout and pos > 0:
+    mastered = mastered_cells(stages)
+    again = _stepped_back(stages)  # the last move was a step back: hold rather than slide further down
+    plateau = _plateau(stages, current)
+    path_done = PROGRESSION[-1] in ever_mastered(stages)
+    if cur.success < STEP_BACK_AT and cur.collision >= cur.timeout and pos > 0 and not again:
         verdict, cell = "step_back", PROGRESSION[pos - 1]
         lines.append(
             f"Success on {current} is below {100 * STEP_BACK_AT:.0f}% with collisions dominating: step back to {cell}."
         )
-    elif rise and not cur.mastered and pos > 0:
+    elif rise and current not in mastered and pos > 0 and not again:
         verdict, cell = "step_back", PROGRESSION[pos - 1]
         lines.append(
             f"Collisions on {current} rose from {100 * rise[0]:.0f}% to {100 * rise[1]:.0f}% since its previous "
             f"stage (a rise of {100 * COLLISION_RISE:.0f} points or more): step back to {cell}."
         )
-    elif cur.mastered:
+    elif path_done:
+        verdict, cell = "review", _weakest_target(ev)
+        lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
+    elif current in mastered or (plateau and pos < len(PROGRESSION) - 1):
         ahead = PROGRESSION[pos + 1 :]
-        nxt = next((c for c in ahead if not (c in ev and ev[c].mastered)), None)
+        nxt = next((c for c in ahead if c not in mastered), None)
         skipped = ahead[: ahead.index(nxt)] if nxt else ahead
-        lines.append(f"{current} is mastered (success lower bound {100 * cur.lower:.0f}% >= {100 * MASTERED_AT:.0f}%).")
+        if current in mastered:
+            lines.append(f"{current} is mastered (success lower bound >= {100 * MASTERED_AT:.0f}%).")
+        else:
+            lines.append(
+                f"{current} has plateaued: success {100 * plateau[0]:.0f}% -> {100 * plateau[1]:.0f}% over its last "
+                f"{PLATEAU_STAGES} stages (a gain below {100 * PLATEAU_GAIN:.0f} points); move on."
+            )
         if skipped and nxt:
             lines.append(f"Skipped as already mastered: {', '.join(skipped)}.")
-        if nxt is not None and PROGRESSION[-1] not in ever_mastered(stages):
+        if nxt is not None:
             verdict, cell = "advance", nxt
             lines.append(f"Advance to {cell}, the next cell on the path not mastered yet.")
         else:
@@ -184,9 +222,10 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
     else:
         verdict, cell = "hold", current
+        why = " (the last stage stepped back: no second step back in a row)" if again and cur.success < 0.5 else ""
         lines.append(
             f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
-            "hold it."
+            f"hold it{why}."
         )
     rehearsal, words = rehearsal_for(cell, stages)
     return CurriculumPlan(verdict, cell, rehearsal, [*lines, words])
