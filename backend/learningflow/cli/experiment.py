@@ -13,6 +13,7 @@ import typer
 from learningflow.cli import consoles
 from learningflow.cli.experiment_view import (
     AlgorithmsOpt,
+    BudgetsOpt,
     EpisodesOpt,
     EvalEpisodesOpt,
     EvalSeedOpt,
@@ -23,6 +24,7 @@ from learningflow.cli.experiment_view import (
     RewardOpt,
     ScenariosOpt,
     SeedsOpt,
+    SelectLastOpt,
     StageOpt,
     follow_experiment,
     print_experiment,
@@ -80,6 +82,8 @@ def start(
     eval_seed: EvalSeedOpt = None,
     review: ReviewOpt = None,
     name: NameOpt = None,
+    budgets: BudgetsOpt = None,
+    select_last: SelectLastOpt = None,
     local: Annotated[
         int,
         typer.Option(

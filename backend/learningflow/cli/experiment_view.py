@@ -35,6 +35,20 @@ EvalEpisodesOpt = Annotated[int | None, typer.Option(help="Evaluation episodes p
 EvalSeedOpt = Annotated[int | None, typer.Option(help="First evaluation seed (default: far above any training seed).")]
 ReviewOpt = Annotated[str | None, typer.Option(help="auto (default), or manual: a person reviews the agents' runs.")]
 NameOpt = Annotated[str | None, typer.Option(help="Experiment name shown in the dashboard.")]
+BudgetsOpt = Annotated[
+    str | None,
+    typer.Option(
+        help="Episode budgets whose policies are evaluated, comma list (default: 500,1000,2000 below the "
+        "total, and the total)."
+    ),
+]
+SelectLastOpt = Annotated[
+    int | None,
+    typer.Option(
+        help="Each budget's policy: the best of the last K checkpoints on validation seeds (default 3; "
+        "1: the latest checkpoint)."
+    ),
+]
 
 SETTLED = ("done", "stopped")  # the progress bar stops following here, or at a WAITING state seen twice in a row
 WAITING = ("paused", "awaiting review")
@@ -59,7 +73,7 @@ def _names(text: str | None) -> list[str] | None:
 
 
 GRID_OPTIONS = ("preset", "seeds", "episodes", "stage_episodes", "reward_interval", "scenarios", "methods")
-GRID_OPTIONS += ("algorithms", "eval_episodes", "eval_seed", "review", "name")
+GRID_OPTIONS += ("algorithms", "eval_episodes", "eval_seed", "review", "name", "budgets", "select_last")
 
 
 def spec_from_options(options: dict) -> dict:
@@ -72,7 +86,21 @@ def spec_from_options(options: dict) -> dict:
             body[key] = _names(body[key])
     if "seeds" in body:
         body["seeds"] = parse_seeds(body["seeds"])
+    if "budgets" in body:
+        body["budgets"] = parse_budgets(body["budgets"])
+    if "select_last" in body:
+        body["selection"] = {"last": body.pop("select_last")}
     return body
+
+
+def parse_budgets(text: str) -> list[int]:
+    """'500,1000' -> [500, 1000]."""
+    words = [w.strip() for w in text.split(",") if w.strip()]
+    if not words or not all(w.isdigit() for w in words):
+        raise typer.BadParameter(
+            f"not a list of episode counts: {text!r}; give e.g. 500,1000,2000", param_hint="--budgets"
+        )
+    return [int(w) for w in words]
 
 
 def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Console | None = None) -> dict:

@@ -10,6 +10,7 @@ import typer
 
 from learningflow.cli.experiment_view import (
     AlgorithmsOpt,
+    BudgetsOpt,
     EpisodesOpt,
     EvalEpisodesOpt,
     EvalSeedOpt,
@@ -20,6 +21,7 @@ from learningflow.cli.experiment_view import (
     RewardOpt,
     ScenariosOpt,
     SeedsOpt,
+    SelectLastOpt,
     StageOpt,
     follow_experiment,
     print_experiment,
@@ -48,6 +50,8 @@ def experiment_start(
     eval_seed: EvalSeedOpt = None,
     review: ReviewOpt = None,
     name: NameOpt = None,
+    budgets: BudgetsOpt = None,
+    select_last: SelectLastOpt = None,
     follow: Annotated[bool, typer.Option(help="Show a progress bar until it is done (Ctrl-C detaches).")] = True,
 ) -> None:
     """Start an experiment (POST /api/experiments) and print its id; the server's workers train its runs."""

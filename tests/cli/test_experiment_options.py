@@ -1,0 +1,25 @@
+"""`experiment start` options become the ExperimentCreate body: lists from comma text, budgets, the selection."""
+
+from __future__ import annotations
+
+import pytest
+import typer
+from learningflow.cli.experiment_view import spec_from_options
+from learningflow.schemas import ExperimentCreate
+
+
+def test_budgets_and_select_last_reach_the_spec():
+    body = spec_from_options({"seeds": "2", "episodes": 2000, "budgets": "500, 1000", "select_last": 5})
+    assert body == {"seeds": [0, 1], "total_episodes": 2000, "budgets": [500, 1000], "selection": {"last": 5}}
+    spec = ExperimentCreate(**body)
+    assert spec.budgets == [500, 1000, 2000] and spec.selection.last == 5  # the total is always a budget
+
+
+def test_left_out_options_take_the_experiment_defaults():
+    spec = ExperimentCreate(**spec_from_options({"seeds": "3", "episodes": 1500}))
+    assert spec.budgets == [500, 1000, 1500] and spec.selection.last == 3 and spec.reward_candidates == 2
+
+
+def test_a_bad_budget_list_says_what_to_write():
+    with pytest.raises(typer.BadParameter, match="give e.g. 500,1000,2000"):
+        spec_from_options({"budgets": "500,lots"})
