@@ -111,7 +111,8 @@ def _start(session: Session, run: Run, stage: Stage) -> StageSpec:
     fields = schedule.stage_fields(run.algorithm, stage.index, Path(previous.path) if previous else None)
     if approval.eps is not None:  # the reviewer set this stage's eps
         fields["eps"] = approval.eps
-    if proposal.rehearsal:  # the agents' rehearsal cells, beside the cell the stage trains on
+    overridden = approval.final_cell not in ("", proposal.curriculum_cell)
+    if proposal.rehearsal and not overridden:  # the agents' rehearsal goes with their cell, not a reviewer's choice
         fields["rehearsal"] = Rehearsal.model_validate(proposal.rehearsal)
     return StageSpec(
         scenario=run.scenario,
