@@ -149,7 +149,7 @@ def _sct(cell: dict) -> str:
 
 def print_experiment(console: Console, data: dict) -> None:
     """State, Table I (success % per density), the success differences against the baseline with verdicts,
-    and the runs left out."""
+    success at every budget with its paired difference, and the runs left out."""
     e, t = data["experiment"], data["table"]
     console.print(
         Text(
@@ -175,6 +175,19 @@ def print_experiment(console: Console, data: dict) -> None:
                 for d in t["densities"]
             ]
             table.add_row(*map(Text, [row["scenario"], row["label"], row["algorithm"].upper(), str(row["n"]), *cells]))
+        console.print(table)
+    budgets = [b for b in data.get("budgets", []) if b["table"]["rows"]]
+    if budgets:
+        table = Table("budget", "scenario", "method", "seeds", *[f"{d}: S [95% CI] / ΔS" for d in t["densities"]])
+        table.title = "success % of each budget's policy, and the paired difference against " + t["baseline"]
+        for b in budgets:
+            for row in b["table"]["rows"]:
+                paired = row.get("paired")
+                cells = [
+                    _ci(row["cells"][d]["success"], False) + (f" / {_ci(paired[d]['success'], True)}" if paired else "")
+                    for d in t["densities"]
+                ]
+                table.add_row(*map(Text, [str(b["budget"]), row["scenario"], row["label"], str(row["n"]), *cells]))
         console.print(table)
     for r in t["excluded"]:
         console.print(
