@@ -206,10 +206,24 @@ def test_nested_config_overrides_keep_scenario_defaults():
 
 
 def test_registry_and_descriptions():
-    assert set(SCENARIOS) == {"merging", "overtaking"}
+    assert set(SCENARIOS) == {"merging", "overtaking", "merging_hard", "overtaking_hard"}
     text = scenario_description("merging")
     assert "ramp" in text and "high: 8 vehicle(s)" in text and "low/normal" in text
     assert "high: 3 vehicle(s)" in scenario_description("overtaking")
+    hard = scenario_description("merging_hard")
+    assert "high: 10 vehicle(s)" in hard and "close together at 90-100% of the limit" in hard
+    assert "high: 5 vehicle(s)" in scenario_description("overtaking_hard")
+
+
+@pytest.mark.parametrize(("hard", "base"), [("merging_hard", "merging"), ("overtaking_hard", "overtaking")])
+def test_a_hard_setting_is_its_task_with_more_traffic_and_the_same_reward(hard, base):
+    assert default_reward_code(hard) == default_reward_code(base)
+    assert get_scenario(hard).route_length == get_scenario(base).route_length
+    counts = [len(make_env(name, cell="high/random", seed=1).unwrapped.road.vehicles) for name in (base, hard)]
+    assert counts[1] > counts[0]  # ego + the density's vehicles
+    env = gym.make(f"learningflow/{hard.replace('_', '-')}-v0")  # users load it with gymnasium.make
+    env.reset(seed=0)
+    env.close()
 
 
 def test_bad_configs_list_valid_values():
