@@ -170,3 +170,27 @@ def test_review_repicks_the_weakest_target_cell_every_stage():
     weak_medium = stage(1, "medium/random", {"medium/random": (30, 20, 0), "empty/random": (20, 0, 0)})
     plan = plan_curriculum(memory(mastered_final, weak_medium))
     assert (plan.verdict, plan.cell) == ("review", "medium/random")  # still the weakest: not held, re-picked
+
+
+def test_a_handful_of_episodes_never_masters_a_cell():
+    # five eps-picked successes on high/random: a high rate, too few episodes
+    plan = plan_curriculum(memory(stage(0, "high/normal", {"high/normal": (95, 5, 0), "high/random": (5, 0, 0)})))
+    assert (plan.verdict, plan.cell) == ("advance", "high/random")  # not "review": the path is not done
+
+
+def test_an_off_path_cell_leads_to_its_densitys_first_path_cell():
+    plan = plan_curriculum(memory(stage(0, "low/aggressive", {"low/aggressive": (95, 5, 0)})))
+    assert (plan.verdict, plan.cell) == ("advance", "low/normal")
+    plan = plan_curriculum(memory(stage(0, "high/aggressive", {"high/aggressive": (95, 5, 0)})))
+    assert (plan.verdict, plan.cell) == ("advance", "high/normal")  # not "the path is done"
+    plan = plan_curriculum(memory(stage(0, "medium/defensive", {"medium/defensive": (10, 90, 0)})))
+    assert (plan.verdict, plan.cell) == ("step_back", "low/random")
+
+
+def test_a_reviewer_asks_easier_or_harder_from_any_cell():
+    from learningflow.agents.offline import requested_cell
+
+    m = memory(stage(0, "medium/defensive", {"medium/defensive": (50, 50, 0)}))
+    assert (requested_cell(m, "easier"), requested_cell(m, "harder")) == ("low/random", "medium/normal")
+    top = memory(stage(0, "high/random", {"high/random": (50, 50, 0)}))
+    assert requested_cell(top, "harder") == "high/random" and requested_cell(top, "same") == "high/random"

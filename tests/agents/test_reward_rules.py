@@ -60,6 +60,26 @@ def test_a_shaping_term_anti_correlated_with_success_is_lowered():
     assert p.coefficients["lane_change"] == pytest.approx(BASE_COEFFICIENTS["lane_change"] / STEP, abs=1e-4)
     assert p.coefficients["progress"] == BASE_COEFFICIENTS["progress"]  # tracks success: left alone
     assert any("lane_change term's episode sum correlates with success at -1.00" in f for f in p.findings)
+    assert any("the penalty falls mostly on episodes that succeed" in f for f in p.findings)
+
+
+def test_the_correlation_rule_acts_once_per_revision_and_stops_at_its_floor():
+    from learningflow.agents.offline import CORRELATION_FLOOR
+
+    outcomes = ["success"] * 5 + ["collision"] * 5
+    comps = [{"lane_change": -0.05}] * 5 + [{"lane_change": 0.0}] * 5
+    many = [stage_under_active(outcomes, comps, index=i) for i in range(10)]  # ten stages under the active reward
+    assert plan(*many).coefficients["lane_change"] == pytest.approx(BASE_COEFFICIENTS["lane_change"] / STEP, abs=1e-4)
+    floor = CORRELATION_FLOOR * BASE_COEFFICIENTS["lane_change"]
+    low = ACTIVE.replace("-0.05 if state.lane_changed", f"-{floor:g} if state.lane_changed")
+    episodes = [
+        {"outcome": o, "ret": 0.0, "components": c, "cell": "low/normal"} for o, c in zip(outcomes, comps, strict=True)
+    ]
+    under_low = summarize_stage(0, "low/normal", episodes, code_hash(low))
+    assert read_coefficients(low, "merging")["lane_change"] == pytest.approx(floor)
+    p = reward_plan(Memory(scenario="merging", stages=[under_low]), "merging", low, Steering())
+    assert p.coefficients["lane_change"] == pytest.approx(floor)  # at the floor already: not lowered further
+    assert not any("lane_change term's episode sum" in f for f in p.findings)
 
 
 def test_a_term_the_reviewer_keeps_is_not_lowered():

@@ -139,6 +139,7 @@ def test_the_rule_based_revision_replaces_the_active_reward_only_if_it_ranks_fir
     assert kept.code.strip() == active.strip() and revision.code.strip() != active.strip()
     assert draft.reward_code == (kept.code if wins == "kept" else revision.code)
     assert "the revision replaces the active reward only if it ranks first" in draft.reward_analysis
+    assert ("the revision analysed below was not adopted" in draft.reward_analysis) == (wins == "kept")
 
 
 def test_registry_names_teams_and_labels_the_offline_one():

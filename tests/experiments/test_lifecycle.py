@@ -91,7 +91,8 @@ def test_each_budget_gets_the_best_of_its_last_checkpoints_on_the_validation_see
 @pytest.mark.parametrize(
     ("change", "message"),
     [
-        ({"budgets": [0]}, "budgets 0 lie outside 1-6"),
+        ({"budgets": [0]}, "budgets 0 lie outside 2-6"),
+        ({"budgets": [1, 9]}, "budgets 1, 9 lie outside 2-6 .a budget needs a checkpoint within it"),
         ({"budgets": [4, 4]}, "budgets must be distinct"),
         ({"selection": {"last": 2, "episodes": 1, "seed": 3_000_000_000}}, "validation seeds of merging/empty"),
         ({"selection": {"last": 2, "episodes": 1, "seed": 5}}, "overlap the training seeds of seed 4"),
@@ -108,5 +109,15 @@ def test_bad_budgets_and_selections_say_what_to_fix(change, message):
 
 def test_default_budgets_are_the_papers_below_the_total():
     assert ExperimentCreate(**{**SPEC, "total_episodes": 1500}).budgets == [500, 1000, 1500]
+    assert ExperimentCreate(**{**SPEC, "total_episodes": 1500, "stage_episodes": 600}).budgets == [1000, 1500]
     assert ExperimentCreate(**{**SPEC, "total_episodes": 2000}).budgets == [500, 1000, 2000]
     assert ExperimentCreate(**{**SPEC, "total_episodes": 300}).budgets == [300]
+
+
+def test_a_run_whose_validation_seeds_overlap_its_training_seeds_is_refused():
+    from learningflow.schemas import RunCreate
+    from pydantic import ValidationError
+
+    with pytest.raises(ValidationError, match="selection.seed: the validation seeds .* overlap this run's training"):
+        RunCreate(seed=10, total_episodes=200, stage_episodes=100, selection={"last": 2, "seed": 500})
+    assert RunCreate(selection={"last": 2}).selection.seed > 2**31  # the default lies far above every training seed

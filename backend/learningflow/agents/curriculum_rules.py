@@ -27,6 +27,7 @@ from learningflow.rl.curriculum import Rehearsal, target_mix
 WINDOW = 3  # stages whose episodes count as evidence on a cell
 Z = 1.2816  # one-sided 90% normal quantile of the Wilson bound
 MASTERED_AT = 0.75  # Wilson lower bound of success at which a cell counts as mastered
+MIN_EPISODES = 20  # ... on at least this many episodes (a handful of eps picks proves nothing)
 STEP_BACK_AT = 0.3  # success below which (collisions dominating) the policy steps back
 COLLISION_RISE = 0.10  # collision-rate rise on the same cell, stage to stage, that steps back
 PLATEAU_STAGES = 3  # stages held on one cell after which a plateau moves on
@@ -73,7 +74,7 @@ class CellEvidence:
 
     @property
     def mastered(self) -> bool:
-        return self.lower >= MASTERED_AT
+        return self.episodes >= MIN_EPISODES and self.lower >= MASTERED_AT
 
     def words(self) -> str:
         return (
@@ -100,13 +101,14 @@ def evidence(stages: list[StageSummary], window: int = WINDOW) -> dict[str, Cell
     return {cell: CellEvidence(cell, int(n), s / n, c / n, t / n) for cell, (n, s, c, t) in sums.items() if n > 0}
 
 
-def position(cell: str) -> int:
-    """A cell's place on the path (a cell off the path: the last path cell of its density, or the first)."""
+def position(cell: str) -> float:
+    """A cell's place on the path; a cell off the path (a reviewer's choice) sits just before its density's first
+    path cell, so mastering it leads to that cell and proves nothing about the others."""
     if cell in PROGRESSION:
         return PROGRESSION.index(cell)
     density = cell.split("/")[0]
-    same = [i for i, c in enumerate(PROGRESSION) if c.startswith(density + "/")]
-    return same[-1] if same else 0
+    first = next((i for i, c in enumerate(PROGRESSION) if c.startswith(density + "/")), 0)
+    return first - 0.5
 
 
 @dataclass
@@ -178,22 +180,24 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
     ev = evidence(stages)
     current = stages[-1].cell
     pos = position(current)
+    behind = PROGRESSION[math.ceil(pos) - 1] if pos >= 1 else PROGRESSION[0]  # the path cell a step back goes to
     cur = ev.get(current) or CellEvidence(current, 0, 0.0, 0.0, 0.0)
     lines = [
         f"Evidence over the last {min(WINDOW, len(stages))} stage(s): " + "; ".join(e.words() for e in ev.values())
     ]
     rise = _collision_rise(stages, current)
     mastered = mastered_cells(stages)
-    again = _stepped_back(stages)  # the last move was a step back: hold rather than slide further down
-    plateau = _plateau(stages, current)
     path_done = PROGRESSION[-1] in ever_mastered(stages)
-    if cur.success < STEP_BACK_AT and cur.collision >= cur.timeout and pos > 0 and not again:
-        verdict, cell = "step_back", PROGRESSION[pos - 1]
+    again = not path_done and _stepped_back(stages)  # the last move was a step back: hold, not slide further down
+    plateau = _plateau(stages, current)
+    failing = cur.success < STEP_BACK_AT and cur.collision >= cur.timeout
+    if failing and pos > 0 and not again:
+        verdict, cell = "step_back", behind
         lines.append(
             f"Success on {current} is below {100 * STEP_BACK_AT:.0f}% with collisions dominating: step back to {cell}."
         )
     elif rise and current not in mastered and pos > 0 and not again:
-        verdict, cell = "step_back", PROGRESSION[pos - 1]
+        verdict, cell = "step_back", behind
         lines.append(
             f"Collisions on {current} rose from {100 * rise[0]:.0f}% to {100 * rise[1]:.0f}% since its previous "
             f"stage (a rise of {100 * COLLISION_RISE:.0f} points or more): step back to {cell}."
@@ -202,7 +206,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
         verdict, cell = "review", _weakest_target(ev)
         lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
     elif current in mastered or (plateau and pos < len(PROGRESSION) - 1):
-        ahead = PROGRESSION[pos + 1 :]
+        ahead = [c for c in PROGRESSION if position(c) > pos]
         nxt = next((c for c in ahead if c not in mastered), None)
         skipped = ahead[: ahead.index(nxt)] if nxt else ahead
         if current in mastered:
@@ -222,7 +226,8 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
     else:
         verdict, cell = "hold", current
-        why = " (the last stage stepped back: no second step back in a row)" if again and cur.success < 0.5 else ""
+        suppressed = again and pos > 0 and (failing or (rise and current not in mastered))
+        why = " (the last stage stepped back: no second step back in a row)" if suppressed else ""
         lines.append(
             f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
             f"hold it{why}."

@@ -30,7 +30,9 @@ BASE_COEFFICIENTS = {
 
 
 SHAPING_TERMS = ("progress", "speed", "headway", "lane_change")  # per-step terms (the terminal ones are outcomes)
+PENALTY_TERMS = ("headway", "lane_change")  # shaping terms that subtract
 ANTI_CORRELATION = 0.3  # a shaping term whose episode sum correlates with success at or below -this is lowered
+CORRELATION_FLOOR = 0.25  # ... once per revision, never below this share of the manual reward's weight
 STEP = 1.5  # factor of one adjustment of a weight, automatic or asked for by a reviewer
 AUTO_CAPS = {"collision": 30.0, "headway": 0.3, "progress": 0.1, "timeout": 20.0}  # automatic raises stop here
 
@@ -39,7 +41,9 @@ def requested_cell(memory: Memory, request: str) -> str:
     """The cell a reviewer asked for: a cell key, or easier / harder / same than the last trained cell."""
     last = memory.last.cell if memory.last else PROGRESSION[0]
     pos = position(last)
-    steps = {"easier": PROGRESSION[max(pos - 1, 0)], "harder": PROGRESSION[min(pos + 1, len(PROGRESSION) - 1)]}
+    easier = [c for c in PROGRESSION if position(c) < pos] or PROGRESSION[:1]
+    harder = [c for c in PROGRESSION if position(c) > pos] or PROGRESSION[-1:]
+    steps = {"easier": easier[-1], "harder": harder[0]}
     return steps.get(request, last if request == "same" else request)
 
 
@@ -76,8 +80,11 @@ def reward_plan(memory: Memory, scenario: str, active_code: str, steering: Steer
     c = dict(current)
     keep = {name for name, d in steering.components.items() if d == "keep"}
     digest = code_hash(active_code)
-    for s in [] if edit else [s for s in memory.stages if s.reward_code_hash == digest]:
+    under_active = [] if edit else [s for s in memory.stages if s.reward_code_hash == digest]
+    for s in under_active:
         findings += _adjust_from(s, c, keep)
+    if under_active:  # once per revision, from the latest stage: the correlations of the policy as it is now
+        findings += _follow_correlations(under_active[-1], c, keep)
     for name, direction in steering.components.items():
         if direction == "keep":
             findings.append(f"Reviewer asked to keep {name}: its weight stays {c.get(name, 0):g}.")
@@ -119,20 +126,35 @@ def _adjust_from(s: StageSummary, c: dict[str, float], keep: set[str]) -> list[s
             f"Stage {s.index}: timeouts at {100 * rates['timeout']:.0f}%: progress weight {c['progress']:.3f}, "
             f"timeout penalty {c['timeout']:.2f}."
         )
-    for name in SHAPING_TERMS:
-        r = s.success_correlation.get(name)
-        if r is not None and r <= -ANTI_CORRELATION and name in c and name not in keep:
-            before = c[name]
-            c[name] = before / STEP
-            findings.append(
-                f"Stage {s.index}: the {name} term's episode sum correlates with success at {r:+.2f} "
-                f"(<= -{ANTI_CORRELATION:g}), so it pays for what fails: weight {before:.4g} -> {c[name]:.4g}."
-            )
     lane = s.components.get("lane_change")
     if lane is not None and lane.mean < -0.5:
         bump("lane_change", 0.5)
         findings.append(
             f"Stage {s.index}: lane-change penalty dominates (mean {lane.mean:.2f}): now {c['lane_change']:.3f}."
+        )
+    return findings
+
+
+def _follow_correlations(s: StageSummary, c: dict[str, float], keep: set[str]) -> list[str]:
+    """Lower (by STEP, not below CORRELATION_FLOOR x the manual weight) each shaping term whose episode sum
+    correlates with success at or below -ANTI_CORRELATION: it works against the task."""
+    findings = []
+    for name in SHAPING_TERMS:
+        r = s.success_correlation.get(name)
+        if r is None or r > -ANTI_CORRELATION or name not in c or name in keep:
+            continue
+        before, floor = c[name], CORRELATION_FLOOR * BASE_COEFFICIENTS[name]
+        c[name] = max(before / STEP, floor)
+        if c[name] == before:
+            continue
+        why = (
+            "the penalty falls mostly on episodes that succeed"
+            if name in PENALTY_TERMS
+            else "the term pays most in episodes that fail"
+        )
+        findings.append(
+            f"Stage {s.index}: the {name} term's episode sum correlates with success at {r:+.2f} "
+            f"(<= -{ANTI_CORRELATION:g}): {why}, so it works against the task: weight {before:.4g} -> {c[name]:.4g}."
         )
     return findings
 

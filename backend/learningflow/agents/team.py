@@ -31,6 +31,10 @@ from learningflow.sim.scenarios import get_scenario
 PREVIOUS_REWARD_VERSIONS = 2  # earlier reward programs quoted in full in the reward reflection
 PREFERENCES_SHOWN = 10  # the reviewer's latest episode comparisons quoted in the reflections (tags: all counted)
 # Said above an LLM's reward analysis when its program is the active one: whatever the analysis lists, nothing changed.
+KEPT_BY_RANKING = (
+    "**Kept:** the short evaluation ranked the active reward first among the candidates; the revision analysed "
+    "below was not adopted."
+)
 UNCHANGED = "**Unchanged:** the proposed reward is identical to the active reward; no adjustment below was made."
 
 
@@ -309,8 +313,11 @@ def plan_proposal(ctx: PlanningContext, responder: Responder, ranker: Ranker | N
         rank_candidates(candidates, cell, ranker, calls)
     valid = sorted((c for c in candidates if not c.error), key=lambda c: (c.rank or 0, c.index))
     reward_error = "" if valid else candidates[-1].error
-    if valid and responder.is_llm and valid[0].code.strip() == ctx.active_reward_code.strip():
-        rew_analysis = f"{UNCHANGED}\n\n{rew_analysis}"  # the rule-based team says so itself
+    if valid and valid[0].code.strip() == ctx.active_reward_code.strip():
+        if responder.is_llm:
+            rew_analysis = f"{UNCHANGED}\n\n{rew_analysis}"  # the rule-based team says so itself
+        elif len(valid) > 1 and valid[0].rank == 1:
+            rew_analysis = f"{KEPT_BY_RANKING}\n\n{rew_analysis}"
     return ProposalDraft(
         cell=cell,
         rehearsal=rehearsal,

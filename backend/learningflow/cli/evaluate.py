@@ -61,6 +61,14 @@ def _check_run(run_id: int) -> Path | None:
     return Path(path)
 
 
+def _run_scenario(run_id: int) -> str:
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Run
+
+    with session_scope() as session:
+        return session.get(Run, run_id).scenario
+
+
 def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:
     """Keep the matrix with its run (table `evaluation`); returns its id."""
     from learningflow.store.db import session_scope
@@ -113,6 +121,7 @@ def evaluate(
     if run_id is not None:
         latest = _check_run(run_id)  # before the work, not after
         checkpoint = checkpoint or latest
+        scenario = scenario or list(dict.fromkeys([*PAPER_SCENARIOS, _run_scenario(run_id)]))
     if checkpoint is None and run_id is not None:
         raise typer.BadParameter(
             f"run {run_id} has no checkpoint yet (no stage has finished training); wait for its first stage, "

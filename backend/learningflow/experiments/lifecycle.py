@@ -123,6 +123,9 @@ def evaluate_due(run_id: int | None = None) -> list[int]:
             plan = evaluations.start(rid, spec["eval_episodes"], [scenario], spec["eval_seed"], budgets=budgets)
         except runs.Conflict:
             continue  # another worker started it a moment ago
+        except runs.WorkflowError as exc:  # e.g. a budget with no checkpoint: say so once, the sweep goes on
+            evaluations.put_back(rid, RunState.done, error=f"evaluation: {exc}")
+            continue
         try:
             fan_out_evaluation(plan)
         except Exception as exc:  # broker away: put the run back; the next sweep tries again

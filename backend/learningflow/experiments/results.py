@@ -84,11 +84,10 @@ def run_results(session: Session, run_list: list[Run]) -> list[RunResult]:
     for run in run_list:
         by_budget = evaluations.get(run.id, {}) if run.state == RunState.done else {}
         budgets = {b: eval_cells(e, run.scenario) for b, e in by_budget.items() if b is not None}
-        # the final policy: the total budget's, or (runs evaluated before budgets) the newest evaluation
-        final = budgets.get(run.total_episodes) or (
-            eval_cells(max(by_budget.values(), key=lambda e: e.id), run.scenario) if by_budget else None
+        # the final policy: the total budget's, or (runs evaluated before budgets) the newest one asked for by hand
+        cells = budgets.get(run.total_episodes) or (
+            eval_cells(by_budget[None], run.scenario) if None in by_budget else None
         )
-        cells = final
         results.append(
             RunResult(
                 run_id=run.id,

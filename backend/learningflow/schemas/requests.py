@@ -102,6 +102,14 @@ class RunCreate(RequestBody):
         problem = RunSchedule.misfit(self.method, self.total_episodes, self.stage_episodes)
         if problem:
             raise ValueError(problem)
+        if self.selection.active:  # the validation seeds must not be ones this run trains on
+            last = self.seed + SEED_STRIDE * -(-self.total_episodes // self.stage_episodes) - 1
+            lo, hi = self.selection.seed, self.selection.seed + CELL_SEED_STRIDE * len(SCENARIOS) * 4
+            if lo <= last and self.seed <= hi:
+                raise ValueError(
+                    f"selection.seed: the validation seeds ({lo}-{hi}) overlap this run's training seeds "
+                    f"({self.seed}-{last}); move selection.seed above {last}"
+                )
         return self
 
 
@@ -124,7 +132,8 @@ class CodeCheck(RequestBody):
 
 
 class EvaluationRequest(RequestBody):
-    """Evaluate the latest checkpoint: episodes per S/C/TO cell, and the scenarios (default: all)."""
+    """Evaluate the run's final policy (its selection rule over its checkpoints): episodes per S/C/TO cell, and the
+    scenarios (default: the paper's two and the run's own)."""
 
     episodes_per_cell: int = Field(default=100, ge=1, le=1000)
     scenarios: list[str] | None = Field(default=None, max_length=10)
@@ -313,13 +322,14 @@ class ExperimentCreate(RequestBody):
         """Given budgets: each within the run, distinct; the total is always one. None: the paper's 500, 1000, 2000
         below the total, and the total."""
         if self.budgets is None:
-            self.budgets = [b for b in DEFAULT_BUDGETS if b < self.total_episodes] + [self.total_episodes]
+            paper = [b for b in DEFAULT_BUDGETS if self.stage_episodes <= b < self.total_episodes]
+            self.budgets = [*paper, self.total_episodes]
             return
-        wrong = [b for b in self.budgets if not 1 <= b <= self.total_episodes]
+        wrong = [b for b in self.budgets if not self.stage_episodes <= b <= self.total_episodes]
         if wrong:
             raise ValueError(
-                f"budgets {', '.join(map(str, wrong))} lie outside 1-{self.total_episodes} (total_episodes); "
-                "drop them or raise total_episodes"
+                f"budgets {', '.join(map(str, wrong))} lie outside {self.stage_episodes}-{self.total_episodes} "
+                "(a budget needs a checkpoint within it: at least one stage, at most total_episodes); drop them"
             )
         if len(set(self.budgets)) != len(self.budgets):
             raise ValueError("budgets must be distinct")
