@@ -211,7 +211,7 @@ def test_registry_and_descriptions():
     assert "ramp" in text and "high: 8 vehicle(s)" in text and "low/normal" in text
     assert "high: 3 vehicle(s)" in scenario_description("overtaking")
     hard = scenario_description("merging_hard")
-    assert "high: 10 vehicle(s)" in hard and "close together at 90-100% of the limit" in hard
+    assert "high: 10 vehicle(s)" in hard and "only on the last 40 m before the barrier" in hard
     assert "high: 5 vehicle(s)" in scenario_description("overtaking_hard")
 
 

@@ -75,7 +75,8 @@ SCENARIOS["merging_hard"] = ScenarioSpec(
     name="merging_hard",
     description=SCENARIOS["merging"].description.replace(
         "Surrounding vehicles drive on the two main lanes",
-        "Surrounding vehicles drive close together at 90-100% of the limit on the two main lanes",
+        "The ego may merge only on the last 40 m before the barrier. Surrounding vehicles drive close together "
+        "alongside the ego on the two main lanes",
     ),
     vehicle_counts=VEHICLE_COUNTS["merging_hard"],
     max_steps=SCENARIOS["merging"].max_steps,

@@ -31,6 +31,7 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
     TRAFFIC_SPAN = (-40.0, 200.0)  # m, traffic placed this far behind/ahead of the ego (x)
     TRAFFIC_SPEED = (0.8, 1.0)  # x v_limit
     MIN_GAP = 20.0  # m, between consecutive vehicles of one lane (centre to centre)
+    MERGE_WINDOW = (MERGE_START, MERGE_END)  # m, x range where the ego may change between ramp and main road
 
     def _make_road(self) -> None:
         MergeEnv._make_road(self)
@@ -95,7 +96,8 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
     def lane_change_allowed(self, from_path: int, to_path: int) -> bool:
         """Ramp <-> main road only where the merge lane runs beside lane 1 (no barrier)."""
         if RAMP_PATH in (from_path, to_path):
-            return MERGE_START <= float(self.vehicle.position[0]) <= MERGE_END
+            lo, hi = self.MERGE_WINDOW
+            return lo <= float(self.vehicle.position[0]) <= hi
         return True
 
     def on_target_lane(self, path_id: int) -> bool:
@@ -103,12 +105,13 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
 
 
 class MergingHardEnv(MergingEnv):
-    """Merging with the paper's difficulty (calibrated with vanilla PPO only, docs/results.md): denser traffic
-    (3/6/10 vehicles), driving at 90-100% of the limit in tighter platoons around the merge section, so gaps are
-    short and close fast. Same road, ego, reward and success as `merging`."""
+    """Merging made harder for the paper-difficulty calibration (docs/results.md): more traffic (3/6/10 vehicles)
+    placed alongside the ego (60 m behind to 80 m ahead) in tight platoons, and the merge allowed only on the last
+    40 m of the merge lane, so the ego must find a gap late and in traffic that arrives with it. Same road, ego,
+    reward and success as `merging`."""
 
     SCENARIO = "merging_hard"
     REWARD = "merging"
-    TRAFFIC_SPAN = (-30.0, 160.0)  # m, traffic concentrated around the ego's merge point
-    TRAFFIC_SPEED = (0.9, 1.0)  # x v_limit
+    TRAFFIC_SPAN = (-60.0, 80.0)  # m, traffic arrives at the merge section with the ego
     MIN_GAP = 15.0  # m, centre to centre: about two car lengths of gap
+    MERGE_WINDOW = (270.0, MERGE_END)  # m, the last 40 m before the barrier
