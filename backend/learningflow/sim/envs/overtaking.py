@@ -71,9 +71,9 @@ class OvertakingEnv(LearningFlowEnv):
 
 
 class OvertakingHardEnv(OvertakingEnv):
-    """Overtaking with the paper's difficulty (calibrated with vanilla PPO only, docs/results.md): more vehicles
-    ahead (2/3/5), closer together and less slow (50-80% of the limit), so passing needs gaps in busier lanes.
-    Same road, ego, reward and success as `overtaking`."""
+    """Overtaking with more vehicles ahead (2/3/5), closer together and less slow (50-80% of the limit), so passing
+    needs gaps in busier lanes; a candidate for the paper-difficulty calibration (attempt 1 left vanilla PPO at
+    98-100%, docs/results.md). Same road, ego, reward and success as `overtaking`."""
 
     SCENARIO = "overtaking_hard"
     REWARD = "overtaking"
