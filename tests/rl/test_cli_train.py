@@ -38,6 +38,25 @@ def test_train_vanilla_headless(data_dir, monkeypatch):
     assert "stored as evaluation 1 of run 1" in evaluated.output
 
 
+def test_train_chooses_its_final_policy_on_validation_seeds(data_dir, monkeypatch):
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")
+    from learningflow.store.db import session_scope
+    from learningflow.store.models import Checkpoint
+
+    args = ["train", "--scenario", "overtaking", "--method", "vanilla", "--episodes", "3", "--stage-episodes", "1"]
+    result = CliRunner().invoke(app, [*args, "--select-last", "2", "--validation-episodes", "1"])
+    assert result.exit_code == 0, result.output
+    text = flat(result.output)
+    assert "validating the last 2 checkpoints" in text and "chosen by best validation success of the last 2" in text
+    with session_scope() as s:
+        validated = {c.stage_index: c.validation for c in s.exec(select(Checkpoint)).all()}
+    assert validated[0] is None and validated[1]["episodes"] == validated[2]["episodes"] == 1  # only the last 2
+    best = max((2, 1), key=lambda k: validated[k]["success"])  # ties go to the later checkpoint
+    assert f"run{1}/stage{best}.zip" in text.replace(" ", "")
+    evaluated = CliRunner().invoke(app, ["eval", "--run-id", "1", "-n", "1", "-d", "empty", "--controller", "highway"])
+    assert evaluated.exit_code == 0 and f"stage{best}.zip" in flat(evaluated.output).replace(" ", "")
+
+
 def test_train_bad_options_are_clear(data_dir):
     runner = CliRunner()
     bad_method = runner.invoke(app, ["train", "--method", "eureka", "--episodes", "1"])
