@@ -2,7 +2,7 @@
 // basic bundle next to it.
 // Run with `npm run build` after `npm ci` (see package.json). No network access needed.
 import { build } from "esbuild";
-import { mkdirSync, readFileSync, statSync, writeFileSync } from "node:fs";
+import { existsSync, mkdirSync, readFileSync, rmSync, statSync, writeFileSync } from "node:fs";
 import { dirname, join } from "node:path";
 import { fileURLToPath } from "node:url";
 
@@ -36,7 +36,9 @@ console.log(`built ${outfile} (${(bytes / 1024).toFixed(1)} KiB)`);
 // build fails if any internet default is left, so nothing a page loads can reach the internet.
 const OFFLINE = { topojsonURL: "/static/build/no-topojson/", plotlyServerURL: "/static/build/no-cloud" };
 const plotly = join(outdir, "plotly-basic.min.js");
-let source = readFileSync(join(here, "node_modules", "plotly.js-basic-dist-min", "plotly-basic.min.js"), "utf8");
+const npmPlotly = join(here, "node_modules", "plotly.js-basic-dist-min");
+if (!existsSync(npmPlotly)) throw new Error("plotly's npm package is missing: run `npm ci` first (make assets does)");
+let source = readFileSync(join(npmPlotly, "plotly-basic.min.js"), "utf8");
 for (const [key, local] of Object.entries(OFFLINE)) {
   const option = new RegExp(`(\\b${key}:\\{[^}]*?dflt:")[^"]*"`);
   if (!option.test(source)) throw new Error(`plotly bundle has no default for ${key}: review OFFLINE in build.mjs`);
@@ -45,4 +47,7 @@ for (const [key, local] of Object.entries(OFFLINE)) {
 const remote = source.match(/\b(\w+):\{[^}]*?dflt:"https?:[^"]*"/);
 if (remote) throw new Error(`plotly's ${remote[1]} defaults to an internet address: add it to OFFLINE in build.mjs`);
 writeFileSync(plotly, source);
+// The npm copy still names the internet defaults; once the offline copy is written it is removed, so the checkout
+// holds no bundle that could load from the internet (`npm ci`, run before every build, puts it back).
+rmSync(npmPlotly, { recursive: true, force: true });
 console.log(`copied ${plotly} (${(statSync(plotly).size / 1024).toFixed(1)} KiB)`);
