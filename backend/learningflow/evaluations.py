@@ -80,7 +80,7 @@ def start(
 
 def _plan(session, run, request: dict, previous_state: RunState) -> EvaluationPlan:
     """The validation still missing, or (none missing) every target with its cells."""
-    selection = Selection.model_validate(run.selection or {})
+    selection = _selection(run)
     stored = candidates_of(session, run.id)
     if not stored:
         raise WorkflowError(f"run {run.id} has no checkpoint yet: train at least one stage first")
@@ -90,8 +90,11 @@ def _plan(session, run, request: dict, previous_state: RunState) -> EvaluationPl
         if not pool:
             raise WorkflowError(f"run {run.id} has no checkpoint within {budget} episodes")
         pools[budget] = pool
-    unvalidated = {c.path: c for pool in pools.values() for c in pool if selection.active}
-    unvalidated = {p: c for p, c in unvalidated.items() if not c.validated_by(selection)}
+    unvalidated = list(  # in stage order, each once
+        dict.fromkeys(
+            c.path for pool in pools.values() for c in pool if selection.active and not c.validated_by(selection)
+        )
+    )
     plan = EvaluationPlan(run.id, previous_state.value, [], [], request=request)
     if unvalidated:
         plan.validation = [
@@ -112,6 +115,11 @@ def _plan(session, run, request: dict, previous_state: RunState) -> EvaluationPl
     return plan
 
 
+def _selection(run) -> Selection:
+    """The run's rule for its final policy (runs stored before the rule: the latest checkpoint)."""
+    return Selection.model_validate(run.selection or {})
+
+
 def candidates_of(session, run_id: int) -> list[Candidate]:
     """Every stored checkpoint of a run as the selection rule sees it."""
     rows = session.exec(select(Checkpoint).where(Checkpoint.run_id == run_id)).all()
@@ -121,7 +129,7 @@ def candidates_of(session, run_id: int) -> list[Candidate]:
 def record_validation(run_id: int, jobs: list[dict], cells: list[dict]) -> None:
     """Store each validated checkpoint's success (cells arrive in the order of their jobs)."""
     with session_scope() as session:
-        selection = Selection.model_validate(get_run(session, run_id).selection or {})
+        selection = _selection(get_run(session, run_id))
         by_path: dict[str, list[dict]] = {}
         for job, cell in zip(jobs, cells, strict=True):
             by_path.setdefault(job["checkpoint"], []).append(cell)
@@ -179,13 +187,10 @@ def validate_here(run_id: int, processes: int | None = None) -> None:
 
     with session_scope() as session:
         run = get_run(session, run_id)
-        plan = _plan(session, run, {**_request_for_final(), "scenarios": [run.scenario]}, RunState(run.state))
+        request = {"episodes_per_cell": 1, "scenarios": [run.scenario], "seed_base": EVAL_SEED_BASE, "budgets": [None]}
+        plan = _plan(session, run, request, RunState(run.state))
     cells = run_jobs_here(plan.validation, processes)
     record_validation(run_id, plan.validation, [asdict(c) for c in cells])
-
-
-def _request_for_final() -> dict:
-    return {"episodes_per_cell": 1, "seed_base": EVAL_SEED_BASE, "budgets": [None]}
 
 
 def final_checkpoint(run_id: int) -> tuple[str, dict] | None:
@@ -193,7 +198,7 @@ def final_checkpoint(run_id: int) -> tuple[str, dict] | None:
     validated, with the reason in the record); None without any checkpoint."""
     with session_scope() as session:
         run = get_run(session, run_id)
-        selection = Selection.model_validate(run.selection or {})
+        selection = _selection(run)
         pool = candidates(candidates_of(session, run_id), run.total_episodes, selection)
     if not pool:
         return None

@@ -132,9 +132,10 @@ def ever_mastered(stages: list[StageSummary]) -> list[str]:
     return [c for c in PROGRESSION if c in seen]
 
 
-def rehearsal_for(cell: str, stages: list[StageSummary]) -> tuple[Rehearsal, str]:
-    """The target mix and the RECENT_MASTERED path cells mastered most recently before `cell`, without `cell`."""
-    before = [c for c in ever_mastered(stages) if position(c) < position(cell)][-RECENT_MASTERED:]
+def rehearsal_for(cell: str, mastered_path: list[str]) -> tuple[Rehearsal, str]:
+    """The target mix and the RECENT_MASTERED path cells mastered (`ever_mastered`) last before `cell`, without
+    `cell`."""
+    before = [c for c in mastered_path if position(c) < position(cell)][-RECENT_MASTERED:]
     cells = list(dict.fromkeys([*TARGET_MIX, *before]))
     rehearsal = Rehearsal(cells=tuple(cells), share=REHEARSAL_SHARE).without(cell)
     words = (
@@ -173,7 +174,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
     """The next stage's cell and rehearsal from the memory's last WINDOW stages (see the module docstring)."""
     stages = memory.stages
     if not stages:
-        rehearsal, words = rehearsal_for(PROGRESSION[0], stages)
+        rehearsal, words = rehearsal_for(PROGRESSION[0], [])
         return CurriculumPlan(
             "start", PROGRESSION[0], rehearsal, ["No training yet: start on the easiest cell.", words]
         )
@@ -187,7 +188,8 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
     ]
     rise = _collision_rise(stages, current)
     mastered = mastered_cells(stages)
-    path_done = PROGRESSION[-1] in ever_mastered(stages)
+    mastered_path = ever_mastered(stages)
+    path_done = PROGRESSION[-1] in mastered_path
     again = not path_done and _stepped_back(stages)  # the last move was a step back: hold, not slide further down
     plateau = _plateau(stages, current)
     failing = cur.success < STEP_BACK_AT and cur.collision >= cur.timeout
@@ -232,7 +234,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
             f"hold it{why}."
         )
-    rehearsal, words = rehearsal_for(cell, stages)
+    rehearsal, words = rehearsal_for(cell, mastered_path)
     return CurriculumPlan(verdict, cell, rehearsal, [*lines, words])
 
 

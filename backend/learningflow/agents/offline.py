@@ -9,7 +9,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from learningflow.agents.coefficients import read_coefficients, render_reply
-from learningflow.agents.curriculum_rules import PROGRESSION, CurriculumPlan, plan_curriculum, position, rehearsal_for
+from learningflow.agents.curriculum_rules import (
+    PROGRESSION,
+    CurriculumPlan,
+    ever_mastered,
+    plan_curriculum,
+    position,
+    rehearsal_for,
+)
 from learningflow.agents.memory import Memory, RewardVersion, StageSummary
 from learningflow.agents.prompts import render
 from learningflow.agents.steering import Steering, latest_feedback
@@ -203,7 +210,7 @@ class OfflineTeam:
         steering = latest_feedback(ctx.memory, ctx.stage_index)
         if steering.cell_request:
             cell = requested_cell(ctx.memory, steering.cell_request)
-            rehearsal, words = rehearsal_for(cell, ctx.memory.stages)
+            rehearsal, words = rehearsal_for(cell, ever_mastered(ctx.memory.stages))
             quoted = f' ("{steering.note.comment.strip()}")' if steering.cell_source == "the comment" else ""
             asked = (
                 f"Reviewer {steering.note.reviewer} asked for {steering.cell_request} in {steering.cell_source}"

@@ -281,6 +281,14 @@ def budget_tables(results: list[RunResult], budgets: list[int], densities: list[
     return tables
 
 
+def _first_budget(r: RunResult, budgets: list[int], density: str) -> int | None:
+    """The smallest evaluated budget whose policy reached SUCCESS_TARGET % at `density` (None: none did)."""
+    reached = [
+        b for b in sorted(budgets) if r.budgets.get(b, {}).get(density, {}).get("success", 0.0) >= SUCCESS_TARGET
+    ]
+    return reached[0] if reached else None
+
+
 def budget_to_target(results: list[RunResult], budgets: list[int], density: str = "high") -> list[dict]:
     """Per (scenario, method, learner): the smallest evaluated budget whose policy reached SUCCESS_TARGET % at
     `density`, for each seed (None: no budget did), and the mean over the seeds that got there."""
@@ -292,17 +300,7 @@ def budget_to_target(results: list[RunResult], budgets: list[int], density: str 
     for key in sorted(groups, key=_order):
         scenario, method, algorithm = key
         members = sorted(groups[key], key=lambda r: r.seed)
-        firsts = [
-            next(
-                (
-                    b
-                    for b in sorted(budgets)
-                    if b in r.budgets and r.budgets[b].get(density, {}).get("success", 0.0) >= SUCCESS_TARGET
-                ),
-                None,
-            )
-            for r in members
-        ]
+        firsts = [_first_budget(r, budgets, density) for r in members]
         reached = [b for b in firsts if b is not None]
         rows.append(
             {

@@ -104,7 +104,8 @@ class RunCreate(RequestBody):
             raise ValueError(problem)
         if self.selection.active:  # the validation seeds must not be ones this run trains on
             last = self.seed + SEED_STRIDE * -(-self.total_episodes // self.stage_episodes) - 1
-            lo, hi = self.selection.seed, self.selection.seed + CELL_SEED_STRIDE * len(SCENARIOS) * 4
+            ranges = seed_ranges(list(SCENARIOS), self.selection.episodes, self.selection.seed)
+            lo, hi = min(r[2] for r in ranges), max(r[3] for r in ranges)
             if lo <= last and self.seed <= hi:
                 raise ValueError(
                     f"selection.seed: the validation seeds ({lo}-{hi}) overlap this run's training seeds "
