@@ -48,6 +48,11 @@ class Subject:
         self.cpu_seconds += time.thread_time() - c0
         self.steps += n
 
+    def warm_up(self, n: int) -> None:
+        """n untimed steps: one-off costs (numba loading its compiled kernels, first solves) stay out of the rates."""
+        self.run(n)
+        self.steps, self.seconds, self.cpu_seconds = 0, 0.0, 0.0
+
     @property
     def rate(self) -> float:
         return self.steps / self.seconds if self.seconds else 0.0
@@ -145,7 +150,9 @@ def measure(rounds: int = 16, steps: int = 12) -> dict:
         Subject("stock_highway_fast", _stock("highway-fast-v0"), _discrete),
     ]
     by = {s.name: s for s in subjects}
-    for s in subjects:  # drop build-time solves from the statistics, keep the solvers warm
+    for s in subjects:
+        s.warm_up(steps)
+    for s in subjects:  # drop build-time and warm-up solves from the statistics, keep the solvers warm
         ctl = getattr(s.env, "controller", None)
         if ctl is not None:
             ctl.stats = MPCStats()

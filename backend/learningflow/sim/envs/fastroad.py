@@ -22,6 +22,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
 from learningflow.sim.envs.frame import Frame, LaneTable
+from learningflow.sim.envs.idm_batch import IDMBatch, batchable
 
 MARGIN = 1e-6  # m (or rad): pruning slack, >> float rounding of the vectorized bounds
 
@@ -100,6 +101,10 @@ class FastRoadNetwork(RoadNetwork):
         ]
         return lanes[candidates[int(np.argmin(distances))]][0]
 
+    def indexed_lanes(self) -> list:
+        """(lane index, lane) of every lane in the stock iteration order (the same list until lanes change)."""
+        return self._lane_table()[0]
+
     def _bound_columns(self) -> tuple:
         """The distance-bound numbers of `_lane_table` as matrices for `closest_lane_indices`."""
         _, bounds, _ = self._lane_table()
@@ -156,6 +161,18 @@ class FastRoadNetwork(RoadNetwork):
         return out
 
 
+_ACT_BATCHABLE: dict[type, bool] = {}
+
+
+def _batchable_act(vehicle) -> bool:
+    """Its class acts through the stock IDM/MOBIL bodies `IDMBatch` reproduces (cached per class)."""
+    cls = type(vehicle)
+    found = _ACT_BATCHABLE.get(cls)
+    if found is None:
+        found = _ACT_BATCHABLE[cls] = batchable(vehicle)
+    return found
+
+
 BATCH_STEPS = (Vehicle.step, IDMVehicle.step)  # step() bodies FastRoad.step reproduces in bulk
 
 
@@ -183,8 +200,25 @@ class FastRoad(Road):
         return frame
 
     def act(self) -> None:
+        """Stock order; each run of consecutive batchable IDM vehicles decides in one `IDMBatch.act`."""
         self._frame = None  # anything may have moved since the last sub-step (resets, tests)
-        super().act()
+        batch = IDMBatch.for_road(self)
+        run: list = []
+        for v in self.vehicles:
+            if batch is not None and _batchable_act(v):
+                run.append(v)
+                continue
+            self._act_run(batch, run)
+            v.act()
+        self._act_run(batch, run)
+
+    @staticmethod
+    def _act_run(batch, run: list) -> None:
+        """Let `run` decide together (one by one if the batch cannot), then empty it."""
+        if run and not batch.act(run):
+            for v in run:
+                v.act()
+        run.clear()
 
     def step(self, dt: float) -> None:
         self._frame = None

@@ -41,6 +41,8 @@ class LaneTable:
 
     def __init__(self, lanes: list[AbstractLane]) -> None:
         simple = [lane for lane in lanes if type(lane) in (StraightLane, SineLane)]
+        self.lanes = simple
+        self.complete = len(simple) == len(lanes)  # rows are then the lanes in the network's order
         self.row = {id(lane): i for i, lane in enumerate(simple)}
         self.start = np.array([lane.start for lane in simple], dtype=float).reshape(-1, 1, 2)
         self.direction = np.array([lane.direction for lane in simple], dtype=float).reshape(-1, 1, 2)
@@ -55,8 +57,8 @@ class LaneTable:
         self.lo = np.array([-lane.VEHICLE_LENGTH for lane in simple])[:, None]
         self.hi = np.array([lane.length + lane.VEHICLE_LENGTH for lane in simple])[:, None]
 
-    def coords(self, pos: np.ndarray, eligible: np.ndarray) -> tuple[list, list, list]:
-        """Per lane row: s list, lateral list, on-lane flags (stock local_coordinates / on_lane)."""
+    def coords(self, pos: np.ndarray, eligible: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Lanes x entities arrays: s, lateral, on-lane flags (stock local_coordinates / on_lane)."""
         delta = pos[None, :, :] - self.start
         s = np.vecdot(delta, self.direction)
         lat = np.vecdot(delta, self.lateral)
@@ -64,7 +66,7 @@ class LaneTable:
             k = self.sine
             lat[k] = lat[k] - self.amplitude * np.sin(self.pulsation * s[k] + self.phase)
         on = eligible & (np.abs(lat) <= self.half) & (self.lo <= s) & (s < self.hi)
-        return s.tolist(), lat.tolist(), on.tolist()
+        return s, lat, on
 
 
 class Frame:
@@ -75,8 +77,10 @@ class Frame:
         self.index = {id(e): k for k, e in enumerate(self.entities)}
         self.pos = np.array([e.position for e in self.entities], dtype=float).reshape(-1, 2)
         self._lanes: dict[int, LaneCoords] = {}
-        self._table: LaneTable | None = getattr(road.network, "lane_table", lambda: None)()
+        self.table: LaneTable | None = getattr(road.network, "lane_table", lambda: None)()
+        self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._rows: tuple[list, list, list] | None = None
+        self._motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._closing: list | None = None
 
     def fresh_for(self, road) -> bool:
@@ -84,16 +88,34 @@ class Frame:
         n = len(road.vehicles) + len(road.objects)
         return n == len(self.entities)
 
+    def lane_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every table lane x every entity: s, lateral, on-lane flags (computed once per sub-step)."""
+        if self._arrays is None:
+            eligible = np.array([not isinstance(e, Landmark) for e in self.entities], dtype=bool)
+            self._arrays = self.table.coords(self.pos, eligible)
+        return self._arrays
+
+    def motion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Every entity's heading and speed, and every pair's closing speed (i on j, row i)."""
+        if self._motion is None:
+            heading = np.array([float(e.heading) for e in self.entities])
+            speed = np.array([float(e.speed) for e in self.entities])
+            direction = np.stack([np.cos(heading), np.sin(heading)], axis=1)  # stock `direction`
+            velocity = speed[:, None] * direction  # stock `velocity` = speed * direction
+            # Stock `np.dot(e_i.velocity - e_j.velocity, e_i.direction)`.
+            closing = np.vecdot(velocity[:, None, :] - velocity[None, :, :], direction[:, None, :])
+            self._motion = heading, speed, closing
+        return self._motion
+
     def coords(self, lane: AbstractLane) -> LaneCoords:
         found = self._lanes.get(id(lane))
         if found is None:
-            row = self._table.row.get(id(lane)) if self._table is not None else None
+            row = self.table.row.get(id(lane)) if self.table is not None else None
             if row is None:
                 found = LaneCoords.scalar(lane, self.entities, self.pos)
             else:
                 if self._rows is None:  # first lane query of this sub-step: every lane at once
-                    eligible = np.array([not isinstance(e, Landmark) for e in self.entities], dtype=bool)
-                    self._rows = self._table.coords(self.pos, eligible)
+                    self._rows = tuple(a.tolist() for a in self.lane_arrays())
                 s, lat, on = self._rows
                 found = LaneCoords(s[row], lat[row], [k for k, ok in enumerate(on[row]) if ok])
             self._lanes[id(lane)] = found
@@ -115,9 +137,5 @@ class Frame:
     def closing(self, i: int, j: int) -> float:
         """Stock `np.dot(e_i.velocity - e_j.velocity, e_i.direction)`: i's closing speed on j."""
         if self._closing is None:
-            heading = np.array([float(e.heading) for e in self.entities])
-            speed = np.array([float(e.speed) for e in self.entities])
-            direction = np.stack([np.cos(heading), np.sin(heading)], axis=1)  # stock `direction`
-            velocity = speed[:, None] * direction  # stock `velocity` = speed * direction
-            self._closing = np.vecdot(velocity[:, None, :] - velocity[None, :, :], direction[:, None, :]).tolist()
+            self._closing = self.motion()[2].tolist()
         return self._closing[i][j]

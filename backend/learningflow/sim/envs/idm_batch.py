@@ -1,0 +1,213 @@
+"""All surrounding IDM vehicles of a sub-step decide at once: numba for the arithmetic, numpy for the transcendentals.
+
+`FastRoad.act` hands each run of consecutive `FastIDMVehicle`s to `IDMBatch.act`, which does
+what their stock `act()` calls would, in the same vehicle order and with the same bits. The
+phases alternate between `idm_kernel` (every +, -, *, / and decision) and numpy (every sin,
+cos, arcsin, arctan, tan and power, whose bits numba's libm does not reproduce): lane
+coordinates, then sine-lane offsets and IDM speed ratios, then the power, then every lane
+change and acceleration, then the steering chain. A vehicle reaching the end of its target lane
+goes through its own stock `follow_road` (route bookkeeping, randomness) in the middle of the
+run. Anything the arrays cannot express (another lane type, a lane index outside the network, a
+subclass overriding a method, per-vehicle IDM exponents) makes the vehicles act one by one.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from highway_env.road.lane import SineLane
+from highway_env.vehicle.controller import ControlledVehicle
+from highway_env.vehicle.kinematics import Vehicle
+from highway_env.vehicle.objects import Landmark
+
+from learningflow.sim.envs import idm_kernel as K
+from learningflow.sim.envs.fastidm import FastIDMVehicle
+
+# Methods whose stock bodies the batch reproduces: a subclass overriding one acts alone.
+REPRODUCED = (
+    "act", "follow_road", "change_lane_policy", "mobil", "acceleration", "desired_gap", "steering_control",
+    "lane_distance_to",
+)  # fmt: skip
+PARAMS = (  # vehicle float columns DW..TAU..KP_HEAD of idm_kernel, from the vehicles' attributes
+    "DISTANCE_WANTED", "TIME_WANTED", "COMFORT_ACC_MIN", "POLITENESS", "LANE_CHANGE_MIN_ACC_GAIN",
+    "LANE_CHANGE_MAX_BRAKING_IMPOSED", "LANE_CHANGE_DELAY", "ACC_MAX", "TAU_PURSUIT", "KP_LATERAL", "KP_HEADING",
+)  # fmt: skip
+
+
+def batchable(vehicle) -> bool:
+    """Acts through the stock IDM/MOBIL bodies the batch reproduces."""
+    cls = type(vehicle)
+    return all(getattr(cls, m) is getattr(FastIDMVehicle, m) for m in REPRODUCED)
+
+
+class LaneColumns:
+    """The network's lanes, all straight or sine, as the kernel's row matrices (built once per network)."""
+
+    def __init__(self, indexed_lanes: list, graph: dict) -> None:
+        indices, lanes = [ix for ix, _ in indexed_lanes], [lane for _, lane in indexed_lanes]
+        self.index_of = dict(enumerate(indices))  # row -> lane index tuple
+        self.row_of = {ix: row for row, ix in self.index_of.items()}
+        segments = {ab: n for n, ab in enumerate(dict.fromkeys(ix[:2] for ix in indices))}
+        get = self.row_of.get
+        self.ints = np.array(
+            [
+                (
+                    segments[(a, b)],
+                    i,
+                    get((a, b, i - 1), -1),
+                    get((a, b, i + 1), -1),
+                    bool(lane.forbidden),
+                    b not in graph,
+                )
+                for (a, b, i), lane in indexed_lanes
+            ],
+            dtype=np.int64,
+        ).reshape(-1, 6)
+        rows = []
+        for lane in lanes:
+            sine = type(lane) is SineLane
+            rows.append(
+                (
+                    *lane.start,
+                    *lane.direction,
+                    *lane.direction_lateral,
+                    lane.width,
+                    lane.length,
+                    lane.VEHICLE_LENGTH,
+                    lane.heading,
+                    sine,
+                    lane.amplitude if sine else 0.0,
+                    lane.pulsation if sine else 0.0,
+                    lane.phase if sine else 0.0,
+                    math.nan if lane.speed_limit is None else lane.speed_limit,
+                )  # fmt: skip
+            )
+        self.floats = np.array(rows, dtype=float).reshape(-1, 15)
+        # heading_at on a sine lane: + arctan(A w cos(w s + phi)), A w as the stock code multiplies it
+        self.amp_puls = np.array([lane.amplitude * lane.pulsation if type(lane) is SineLane else 0.0 for lane in lanes])
+
+
+class RunConstants:
+    """One run's vehicles: entity indices and float parameters (styles are set at spawn, read once)."""
+
+    def __init__(self, run: list, position: dict) -> None:
+        self.cam, self.delta = run[0].COMFORT_ACC_MAX, run[0].DELTA
+        params = [[getattr(v, name) for name in PARAMS] + [v.LENGTH / 2, 0.0] for v in run]
+        self.vf = np.array(params, dtype=float)  # + HALF_LENGTH, TIMER (set per sub-step)
+        self.vi = np.array([(position[id(v)], 0, bool(v.enable_lane_change), -1, 0) for v in run], dtype=np.int64)
+        self.max_steering = [float(v.MAX_STEERING_ANGLE) for v in run]
+
+    @classmethod
+    def of(cls, run: list, position: dict) -> RunConstants | None:
+        """None when the vehicles' free-road terms differ (they are computed per entity, not per caller)."""
+        cam, delta = run[0].COMFORT_ACC_MAX, run[0].DELTA
+        if any(v.COMFORT_ACC_MAX != cam or v.DELTA != delta for v in run):
+            return None
+        return cls(run, position)
+
+
+class IDMBatch:
+    """The kernel's view of one road's entities; rebuilt whenever the road's entities change."""
+
+    def __init__(self, road, columns: LaneColumns, entities: list) -> None:
+        self.road, self.columns, self.entities = road, columns, entities
+        self.key = [id(e) for e in entities]
+        self.n_vehicles = len(road.vehicles)
+        self.eb = np.array(
+            [(not isinstance(e, Landmark), isinstance(e, Vehicle), isinstance(e, ControlledVehicle)) for e in entities],
+            dtype=bool,
+        ).reshape(-1, 3)
+        self.position = {id(e): k for k, e in enumerate(entities)}
+        self._runs: dict[tuple, RunConstants | None] = {}
+
+    @classmethod
+    def for_road(cls, road) -> IDMBatch | None:
+        """The road's batch, or None when its lanes are not all straight or sine lanes."""
+        network = road.network
+        lanes_of = getattr(network, "indexed_lanes", None)
+        if lanes_of is None or road.neighbour_vehicles_connected_lanes:
+            return None
+        entities = road.vehicles + road.objects
+        batch = getattr(road, "_idm_batch", None)
+        if batch is None or batch.key != [id(e) for e in entities]:
+            lanes = lanes_of()
+            columns = getattr(network, "_lane_columns", None)
+            if columns is None or columns[0] is not lanes:
+                if not network.lane_table().complete:
+                    return None
+                columns = network._lane_columns = (lanes, LaneColumns(lanes, network.graph))
+            batch = road._idm_batch = cls(road, columns[1], entities)
+        return batch
+
+    def constants(self, run: list) -> RunConstants | None:
+        key = tuple(id(v) for v in run)
+        if key not in self._runs:
+            self._runs[key] = RunConstants.of(run, self.position)
+        return self._runs[key]
+
+    def act(self, run: list) -> bool:
+        """Decide (stock `act`) every vehicle of `run`, in order; False if the arrays cannot (nothing changed)."""
+        const = self.constants(run)
+        if const is None:
+            return False
+        cols, entities, n = self.columns, self.entities, self.n_vehicles
+        ei = np.full((len(entities), 2), -1, dtype=np.int64)
+        row_of = cols.row_of
+        for k, v in enumerate(entities[:n]):
+            ei[k, K.LANE] = row_of.get(v.lane_index, -2)
+            if self.eb[k, K.IS_CONTROLLED]:
+                ei[k, K.TARGET] = row_of.get(v.target_lane_index, -2)
+        if (ei[:n, K.LANE] < 0).any() or (ei[self.eb[:, K.IS_CONTROLLED], K.TARGET] < 0).any():
+            return False  # a lane index the network's table does not hold
+        ef = np.empty((len(entities), 7))
+        ef[:, : K.SPEED] = [e.position for e in entities]
+        ef[:, K.SPEED] = [e.speed for e in entities]
+        psi = ef[:, K.PSI] = [e.heading for e in entities]
+        ef[:, K.DX], ef[:, K.DY] = np.cos(psi), np.sin(psi)  # stock `direction`
+        lf = cols.floats
+        shape = (lf.shape[0], len(entities))
+        s_all, lat_all, wave = np.empty(shape), np.empty(shape), np.empty(shape)
+        K.lane_coordinates(ef, lf, s_all, lat_all, wave)
+        ratio = np.zeros(len(entities))
+        target_speed = np.array([float(getattr(v, "target_speed", 0)) for v in entities[:n]])
+        K.sine_offsets_and_speed_ratios(lf, ef, ei, lat_all, np.sin(wave), target_speed, ratio, n)
+        ef[:, K.POWER] = np.power(ratio, const.delta)
+        vf, vi = const.vf.copy(), const.vi.copy()
+        vf[:, K.TIMER] = [v.timer for v in run]
+        vi[:, K.CRASHED] = [v.crashed for v in run]
+        vi[:, K.ROUTE_LANE] = [route_lane(v) for v in run]
+        vi[:, K.HAS_ROUTE] = [bool(v.route) for v in run]
+        out = np.zeros((len(run), 3))
+        start, follow_done = 0, False
+        while (
+            k := K.decide(start, follow_done, vf, vi, const.cam, ef, self.eb, ei, lf, cols.ints, s_all, lat_all, n, out)
+        ) >= 0:
+            v, e = run[k], vi[k, K.ENT]  # past the end of its target lane: its own follow_road picks the next one
+            v.follow_road()
+            ei[e, K.TARGET] = row_of.get(v.target_lane_index, -2)
+            if ei[e, K.TARGET] < 0:
+                raise RuntimeError(f"next lane {v.target_lane_index} is not in the road network's table")
+            vi[k, K.ROUTE_LANE], vi[k, K.HAS_ROUTE] = route_lane(v), bool(v.route)
+            start, follow_done = k, True
+        targets = ei[vi[:, K.ENT], K.TARGET]
+        wave_heading = np.arctan(cols.amp_puls[targets] * np.cos(out[:, K.WAVE]))
+        arc2 = np.zeros(len(run))
+        K.heading_rates(vf, vi, ef, ei, lf, np.arcsin(out[:, K.ARC1]), wave_heading, arc2)
+        steering = np.arctan(2 * np.tan(np.arcsin(arc2))).tolist()
+        acc, timer, index_of = out[:, K.ACC].tolist(), vf[:, K.TIMER].tolist(), cols.index_of
+        for k, v in enumerate(run):
+            if v.crashed:
+                continue
+            v.target_lane_index = index_of[targets[k]]
+            v.timer = timer[k]
+            lim = const.max_steering[k]
+            st = steering[k]
+            v.action = {"steering": -lim if st < -lim else lim if st > lim else st, "acceleration": acc[k]}
+        return True
+
+
+def route_lane(v) -> int:
+    """The lane number the planned route asks for (route[0][2]), -1 when it names none."""
+    route = v.route
+    return route[0][2] if route and route[0][2] is not None else -1
