@@ -21,10 +21,10 @@ from highway_env.road.road import Road, RoadNetwork
 from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
+from learningflow.sim.envs import step_kernel as K
 from learningflow.sim.envs.frame import Frame, LaneTable
 from learningflow.sim.envs.idm_batch import IDMBatch, batchable
-
-MARGIN = 1e-6  # m (or rad): pruning slack, >> float rounding of the vectorized bounds
+from learningflow.sim.envs.step_kernel import MARGIN
 
 
 class FastRoadNetwork(RoadNetwork):
@@ -105,19 +105,17 @@ class FastRoadNetwork(RoadNetwork):
         """(lane index, lane) of every lane in the stock iteration order (the same list until lanes change)."""
         return self._lane_table()[0]
 
-    def _bound_columns(self) -> tuple:
-        """The distance-bound numbers of `_lane_table` as matrices for `closest_lane_indices`."""
+    def _bound_matrix(self) -> np.ndarray:
+        """The distance-bound numbers of `_lane_table` as `K.closest_lanes`' lane rows."""
         _, bounds, _ = self._lane_table()
         cols = getattr(self, "_bounds_of", None)
         if cols is None or cols[0] is not bounds:
-            sx, sy, d0, d1, l0, l1, length, lane_heading, amp, is_exact = np.array(
-                [b[1:] for b in bounds], dtype=float
-            ).T
-            project = np.array([np.concatenate([d0, l0]), np.concatenate([d1, l1])])  # (2, 2 lanes)
-            offset = np.concatenate([sx * d0 + sy * d1, sx * l0 + sy * l1])
-            not_exact = np.where(is_exact > 0, 0.0, math.inf)
-            self._bounds_of = cols = (bounds, project, offset, length, lane_heading, amp, is_exact, not_exact)
-        return cols[1:]
+            rows = [
+                (sx * d0 + sy * d1, sx * l0 + sy * l1, d0, d1, l0, l1, length, heading, amp, exact)
+                for _, sx, sy, d0, d1, l0, l1, length, heading, amp, exact in bounds
+            ]
+            self._bounds_of = cols = (bounds, np.array(rows, dtype=float).reshape(-1, 10))
+        return cols[1]
 
     def lane_table(self) -> LaneTable:
         """Lane columns for the frames' batched lane coordinates (rebuilt when lanes change)."""
@@ -131,33 +129,30 @@ class FastRoadNetwork(RoadNetwork):
     def closest_lane_indices(self, pos: np.ndarray, heading: np.ndarray) -> list:
         """`get_closest_lane_index` of every row of `pos` (m, 2) with `heading` (m,), batched.
 
-        The distance bounds of the scalar version for all vehicles x lanes in one numpy pass;
+        The distance bounds of the scalar version for all vehicles x lanes in one compiled pass;
         a vehicle with a single surviving lane gets it directly, others go through the scalar
-        stock evaluation of their survivors.
+        (stock-exact) evaluation.
         """
-        lanes, bounds, other = self._lane_table()
-        if other or not bounds:
+        if not self.batch_lookup():
             return [self.get_closest_lane_index(p, h) for p, h in zip(pos, heading, strict=True)]
-        project, offset, length, lane_heading, amp, exact, not_exact = self._bound_columns()
-        # (s, r) of every vehicle on every lane's base line in one product: s = p . d - start . d,
-        # r = p . n - start . n (a different rounding from the scalar bounds, far below MARGIN).
-        sr = pos @ project - offset
-        s, r = sr[:, : len(bounds)], sr[:, len(bounds) :]
-        # max(s - length, 0) + max(-s, 0) is max(s - length, -s, 0) for length >= 0.
-        dist = np.maximum(np.abs(r) - amp, 0.0) + np.maximum(np.maximum(s - length, -s), 0.0)
-        angle = np.abs((heading[:, None] - lane_heading + math.pi) % (2 * math.pi) - math.pi)
-        dist += angle * exact
-        best = (dist + not_exact).min(axis=1)  # not_exact: +inf on sine lanes (bounds, not exact)
-        candidates = dist <= best[:, None] + MARGIN
-        counts, first = candidates.sum(axis=1).tolist(), candidates.argmax(axis=1).tolist()
-        out = []
-        for i, (count, k) in enumerate(zip(counts, first, strict=True)):
-            if count == 1:
-                out.append(lanes[k][0])
-            else:  # several lanes within the margin: the stock distances decide, stock order
-                ks = np.flatnonzero(candidates[i]).tolist()
-                d = [lanes[k][1].distance_with_heading(pos[i], heading[i]) for k in ks]
-                out.append(lanes[ks[int(np.argmin(d))]][0])
+        lanes = self._lane_table()[0]
+        state = np.zeros((len(pos), 3))
+        state[:, :2], state[:, 2] = pos, heading
+        return [lanes[k][0] for k in self._closest_rows(state, pos, heading)]
+
+    def batch_lookup(self) -> bool:
+        """Every lane has distance bounds (straight or sine), so `_closest_rows` applies."""
+        _, bounds, other = self._lane_table()
+        return bool(bounds) and not other
+
+    def _closest_rows(self, state: np.ndarray, pos, heading) -> list:
+        """Lane rows (`_lane_table` order) of `get_closest_lane_index` for `state`'s PX, PY, PSI columns."""
+        rows = np.empty(len(state), dtype=np.int64)
+        K.closest_lanes(state, self._bound_matrix(), rows)
+        out = rows.tolist()
+        if -1 in out:  # several lanes within the margin: the stock distances decide, stock order
+            index = {ix: k for k, (ix, _) in enumerate(self._lane_table()[0])}
+            out = [k if k >= 0 else index[self.get_closest_lane_index(pos[i], heading[i])] for i, k in enumerate(out)]
         return out
 
 
@@ -236,73 +231,50 @@ class FastRoad(Road):
         self._collide(dt)
 
     def _step_batch(self, batch: list, dt: float) -> None:
-        """`Vehicle.step` (and IDM's timer) of every vehicle in `batch`, as numpy rows."""
-        for v in batch:
+        """`Vehicle.step` (and IDM's timer) of every vehicle in `batch`: step_kernel plus numpy's trigonometry."""
+        state = np.array(
+            [
+                (*v.position, v.heading, v.speed, v.action["steering"], v.action["acceleration"], v.MAX_SPEED,
+                 v.MIN_SPEED, v.LENGTH / 2, v.crashed)
+                for v in batch
+            ],
+            dtype=float,
+        )  # fmt: skip
+        K.clip_actions(state)
+        # slip angle beta = atan(tan(delta) / 2) at the centre of gravity, the course psi + beta
+        beta = np.arctan(1 / 2 * np.tan(state[:, K.STEER]))
+        course = state[:, K.PSI] + beta
+        K.integrate(state, np.cos(course), np.sin(course), np.sin(beta), dt)
+        network = self.network
+        rows = network._closest_rows(state, state[:, :2], state[:, K.PSI]) if network.batch_lookup() else None
+        lanes = network.indexed_lanes() if rows is not None else None
+        for i, (x, y, psi, speed, steer, acc) in enumerate(state[:, : K.MAX_SPEED].tolist()):
+            v = batch[i]
+            v.action["steering"], v.action["acceleration"] = steer, acc  # clip_actions writes them back
             if type(v).step is IDMVehicle.step:
                 v.timer += dt
-            v.clip_actions()
-        steering = np.array([v.action["steering"] for v in batch])
-        acceleration = np.array([v.action["acceleration"] for v in batch])
-        speed = np.array([v.speed for v in batch], dtype=float)
-        heading = np.array([v.heading for v in batch], dtype=float)
-        half_length = np.array([v.LENGTH / 2 for v in batch], dtype=float)
-        pos = np.array([v.position for v in batch], dtype=float)
-        # Kinematic bicycle model, the stock expressions with the same operation order:
-        # slip angle beta = atan(tan(delta) / 2) at the centre of gravity,
-        beta = np.arctan(1 / 2 * np.tan(steering))
-        # position += v (cos(psi + beta), sin(psi + beta)) dt,
-        course = heading + beta
-        pos += speed[:, None] * np.stack([np.cos(course), np.sin(course)], axis=1) * dt
-        # heading rate v sin(beta) / (l / 2), speed rate = the acceleration command.
-        new_heading = (heading + speed * np.sin(beta) / half_length * dt).tolist()
-        new_speed = (speed + acceleration * dt).tolist()
-        for i, v in enumerate(batch):
+            position = v.position
+            position[0], position[1] = x, y
             if v.impact is not None:  # a collision's push-out of the last sub-step
-                pos[i] += v.impact
+                position += v.impact
                 v.crashed = True
                 v.impact = None
-            v.position[:] = pos[i]
-            v.heading, v.speed = new_heading[i], new_speed[i]
-        # on_state_update(): every vehicle's closest lane, one batched lookup.
-        for v, lane_index in zip(batch, self.network.closest_lane_indices(pos, np.array(new_heading)), strict=True):
-            v.lane_index = lane_index
-            v.lane = self.network.get_lane(lane_index)
+            v.heading, v.speed = psi, speed
+            if rows is None:
+                v.on_state_update()
+            else:  # on_state_update(): the closest lane
+                v.lane_index, v.lane = lanes[rows[i]]
 
     def _collide(self, dt: float) -> None:
-        """Stock pairwise `handle_collisions`, skipping the pairs it would leave untouched.
-
-        A pair is skipped when the stock sphere test rejects it, or when the lateral axis of
-        the first one's rectangle separates the two rectangles, swept by one sub-step's motion
-        too: then the stock separating-axis test finds neither an intersection nor a coming
-        one and changes nothing. Both tests keep a margin far above their rounding error.
-        """
+        """Stock pairwise `handle_collisions` (stock order), on the pairs `K.collision_pairs` keeps."""
         vehicles, objects = self.vehicles, self.objects
         everyone = vehicles + objects
-        n = len(vehicles)
-        pos = np.array([v.position for v in everyone])
-        heading = np.array([float(v.heading) for v in everyone])
-        speed = np.array([float(v.speed) for v in everyone])
-        half_diag = np.array([v.diagonal for v in everyone]) / 2
-        reach = half_diag[:n] + speed[:n] * dt + MARGIN
-        # Stock early exit: |p_j - p_i| > (diag_i + diag_j) / 2 + speed_i dt -> no effect.
-        dist = np.hypot(pos[:n, None, 0] - pos[None, :, 0], pos[:n, None, 1] - pos[None, :, 1])
-        ii, jj = np.nonzero(dist <= reach[:, None] + half_diag)
-        keep = jj > ii  # vehicles: each pair once (j > i); objects: every one (their index >= n)
-        ii, jj = ii[keep], jj[keep]
-        if ii.size:
-            # Lateral axis of rectangle i: its own half-width on it; rectangle j spans
-            # (L_j |sin(psi_j - psi_i)| + W_j |cos(psi_j - psi_i)|) / 2 around its centre.
-            length = np.array([v.LENGTH for v in everyone])
-            width = np.array([v.WIDTH for v in everyone])
-            normal = np.stack([-np.sin(heading[ii]), np.cos(heading[ii])], axis=1)
-            rel = heading[jj] - heading[ii]
-            gap = np.abs(np.vecdot(pos[jj] - pos[ii], normal)) - width[ii] / 2
-            gap -= (length[jj] * np.abs(np.sin(rel)) + width[jj] * np.abs(np.cos(rel))) / 2
-            velocity = speed[:, None] * np.stack([np.cos(heading), np.sin(heading)], axis=1)
-            sweep = np.abs(np.vecdot((velocity[ii] - velocity[jj]) * dt, normal))
-            must = gap - sweep <= MARGIN
-            ii, jj = ii[must], jj[must]
-        for i, j in zip(ii.tolist(), jj.tolist(), strict=True):  # stock order: i, then j
+        table = np.array(
+            [(*e.position, e.heading, e.speed, e.LENGTH, e.WIDTH, e.diagonal) for e in everyone], dtype=float
+        ).reshape(-1, 7)
+        pairs = np.empty((len(vehicles) * len(everyone), 2), dtype=np.int64)
+        count = K.collision_pairs(table, len(vehicles), dt, pairs)
+        for i, j in pairs[:count].tolist():
             vehicles[i].handle_collisions(everyone[j], dt)
 
     def neighbour_vehicles(self, vehicle, lane_index=None):
