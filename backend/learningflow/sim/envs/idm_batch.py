@@ -85,6 +85,7 @@ class LaneColumns:
             )
         self.floats = np.array(rows, dtype=float).reshape(-1, 15)
         # heading_at on a sine lane: + arctan(A w cos(w s + phi)), A w as the stock code multiplies it
+        self.has_sine = any(type(lane) is SineLane for lane in lanes)
         self.amp_puls = np.array([lane.amplitude * lane.pulsation if type(lane) is SineLane else 0.0 for lane in lanes])
 
 
@@ -118,6 +119,7 @@ class IDMBatch:
             [(not isinstance(e, Landmark), isinstance(e, Vehicle), isinstance(e, ControlledVehicle)) for e in entities],
             dtype=bool,
         ).reshape(-1, 3)
+        self.controlled = self.eb[: self.n_vehicles, K.IS_CONTROLLED].tolist()
         self.position = {id(e): k for k, e in enumerate(entities)}
         self._runs: dict[tuple, RunConstants | None] = {}
 
@@ -152,32 +154,31 @@ class IDMBatch:
         if const is None:
             return False
         cols, entities, n = self.columns, self.entities, self.n_vehicles
-        ei = np.full((len(entities), 2), -1, dtype=np.int64)
-        row_of = cols.row_of
-        for k, v in enumerate(entities[:n]):
-            ei[k, K.LANE] = row_of.get(v.lane_index, -2)
-            if self.eb[k, K.IS_CONTROLLED]:
-                ei[k, K.TARGET] = row_of.get(v.target_lane_index, -2)
-        if (ei[:n, K.LANE] < 0).any() or (ei[self.eb[:, K.IS_CONTROLLED], K.TARGET] < 0).any():
+        row_of, vehicles = cols.row_of, entities[:n]
+        lanes = [row_of.get(v.lane_index, -2) for v in vehicles]
+        targets = [
+            row_of.get(v.target_lane_index, -2) if c else -1 for v, c in zip(vehicles, self.controlled, strict=True)
+        ]
+        if min(lanes, default=0) < -1 or min(targets, default=0) < -1:
             return False  # a lane index the network's table does not hold
+        ei = np.full((len(entities), 2), -1, dtype=np.int64)
+        ei[:n, K.LANE], ei[:n, K.TARGET] = lanes, targets
         ef = np.empty((len(entities), 7))
-        ef[:, : K.SPEED] = [e.position for e in entities]
-        ef[:, K.SPEED] = [e.speed for e in entities]
-        psi = ef[:, K.PSI] = [e.heading for e in entities]
+        ef[:, : K.DX] = [(*e.position, e.speed, e.heading) for e in entities]
+        psi = ef[:, K.PSI]
         ef[:, K.DX], ef[:, K.DY] = np.cos(psi), np.sin(psi)  # stock `direction`
         lf = cols.floats
         shape = (lf.shape[0], len(entities))
         s_all, lat_all, wave = np.empty(shape), np.empty(shape), np.empty(shape)
         K.lane_coordinates(ef, lf, s_all, lat_all, wave)
         ratio = np.zeros(len(entities))
-        target_speed = np.array([float(getattr(v, "target_speed", 0)) for v in entities[:n]])
-        K.sine_offsets_and_speed_ratios(lf, ef, ei, lat_all, np.sin(wave), target_speed, ratio, n)
+        target_speed = np.array([float(getattr(v, "target_speed", 0)) for v in vehicles])
+        sin_wave = np.sin(wave) if cols.has_sine else wave  # (unread on straight lanes)
+        K.sine_offsets_and_speed_ratios(lf, ef, ei, lat_all, sin_wave, target_speed, ratio, n)
         ef[:, K.POWER] = np.power(ratio, const.delta)
         vf, vi = const.vf.copy(), const.vi.copy()
         vf[:, K.TIMER] = [v.timer for v in run]
-        vi[:, K.CRASHED] = [v.crashed for v in run]
-        vi[:, K.ROUTE_LANE] = [route_lane(v) for v in run]
-        vi[:, K.HAS_ROUTE] = [bool(v.route) for v in run]
+        vi[:, K.CRASHED :] = [(v.crashed, v.enable_lane_change, route_lane(v), bool(v.route)) for v in run]
         out = np.zeros((len(run), 3))
         start, follow_done = 0, False
         while (
@@ -191,15 +192,15 @@ class IDMBatch:
             vi[k, K.ROUTE_LANE], vi[k, K.HAS_ROUTE] = route_lane(v), bool(v.route)
             start, follow_done = k, True
         targets = ei[vi[:, K.ENT], K.TARGET]
-        wave_heading = np.arctan(cols.amp_puls[targets] * np.cos(out[:, K.WAVE]))
+        wave_heading = np.arctan(cols.amp_puls[targets] * np.cos(out[:, K.WAVE])) if cols.has_sine else out[:, K.WAVE]
         arc2 = np.zeros(len(run))
         K.heading_rates(vf, vi, ef, ei, lf, np.arcsin(out[:, K.ARC1]), wave_heading, arc2)
         steering = np.arctan(2 * np.tan(np.arcsin(arc2))).tolist()
         acc, timer, index_of = out[:, K.ACC].tolist(), vf[:, K.TIMER].tolist(), cols.index_of
-        for k, v in enumerate(run):
+        for k, (v, target) in enumerate(zip(run, targets.tolist(), strict=True)):
             if v.crashed:
                 continue
-            v.target_lane_index = index_of[targets[k]]
+            v.target_lane_index = index_of[target]
             v.timer = timer[k]
             lim = const.max_steering[k]
             st = steering[k]

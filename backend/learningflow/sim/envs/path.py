@@ -36,23 +36,30 @@ class LanePath:
 
     def positions_headings(self, s: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Vectorized `position` and `heading_at` for arrays of (s, r): (N, 2) and (N,)."""
+        if len(self.lanes) == 1:
+            return self._on_lane(0, s, r)
         seg = np.clip(np.searchsorted(self.starts, s, side="right") - 1, 0, len(self.lanes) - 1)
+        if seg[0] == seg[-1] and (seg == seg[0]).all():  # the usual case: the whole horizon on one lane
+            return self._on_lane(int(seg[0]), s, r)
         xy, psi = np.empty((len(s), 2)), np.empty(len(s))
         for k in np.unique(seg):
             m = seg == k
-            lane, ls, lr = self.lanes[k], s[m] - self.starts[k], r[m]
-            if type(lane) is SineLane:  # lateral wave added to a straight lane (highway-env)
-                phase = lane.pulsation * ls + lane.phase
-                lr = lr + lane.amplitude * np.sin(phase)
-                psi[m] = lane.heading + np.arctan(lane.amplitude * lane.pulsation * np.cos(phase))
-            elif type(lane) is StraightLane:
-                psi[m] = lane.heading
-            else:  # any other lane type: its own scalar methods
-                xy[m] = [lane.position(a, b) for a, b in zip(ls, lr, strict=True)]
-                psi[m] = [lane.heading_at(a) for a in ls]
-                continue
-            xy[m] = lane.start + ls[:, None] * lane.direction + lr[:, None] * lane.direction_lateral
+            xy[m], psi[m] = self._on_lane(int(k), s[m], r[m])
         return xy, psi
+
+    def _on_lane(self, k: int, s: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Positions and headings of path coordinates (s, r) that lie on lane k."""
+        lane, ls, lr = self.lanes[k], s - self.starts[k], r
+        if type(lane) is SineLane:  # lateral wave added to a straight lane (highway-env)
+            phase = lane.pulsation * ls + lane.phase
+            lr = lr + lane.amplitude * np.sin(phase)
+            psi = lane.heading + np.arctan(lane.amplitude * lane.pulsation * np.cos(phase))
+        elif type(lane) is StraightLane:
+            psi = np.full(len(ls), float(lane.heading))
+        else:  # any other lane type: its own scalar methods
+            xy = np.array([lane.position(a, b) for a, b in zip(ls, lr, strict=True)], dtype=float).reshape(-1, 2)
+            return xy, np.array([lane.heading_at(a) for a in ls], dtype=float)
+        return lane.start + ls[:, None] * lane.direction + lr[:, None] * lane.direction_lateral, psi
 
     def lane_index_at(self, s: float) -> tuple:
         return self.lane_indices[self._segment(s)]
