@@ -17,7 +17,9 @@ from highway_env.vehicle.behavior import IDMVehicle
 from learningflow.sim.curriculum import DENSITIES, MOTION_MODES
 from learningflow.sim.envs.fastidm import FastIDMVehicle
 from learningflow.sim.envs.fastroad import FastRoad, FastRoadNetwork
+from learningflow.sim.envs.idm_batch import IDMBatch
 from learningflow.sim.scenarios import make_unwrapped
+from numba import njit
 
 STEPS_PER_CELL = 64  # x 16 cells = 1,024 policy steps (15,360 sub-steps) per scenario
 CELLS = [f"{d}/{m}" for d in DENSITIES for m in MOTION_MODES]
@@ -40,15 +42,30 @@ def record(env, log: list) -> None:
     road.step = stepped
 
 
-def drive(scenario: str, fast: bool, seed: int) -> tuple[list, list]:
-    """Sub-step states and per-step results over all cells, STEPS_PER_CELL policy steps each."""
+class OwnAcceleration(FastIDMVehicle):
+    """Overrides a method the batch reproduces (with the same body), so it must act on its own."""
+
+    def acceleration(self, ego_vehicle, front_vehicle=None, rear_vehicle=None) -> float:
+        return super().acceleration(ego_vehicle, front_vehicle, rear_vehicle)
+
+
+def recast_every_other(env) -> None:
+    """Make every second surrounding vehicle an `OwnAcceleration`: runs of batched vehicles between them."""
+    for v in env.road.vehicles[2::2]:
+        v.__class__ = OwnAcceleration
+
+
+def drive(scenario: str, fast: bool, seed: int, cells=CELLS, recast=None) -> tuple[list, list]:
+    """Sub-step states and per-step results over `cells`, STEPS_PER_CELL policy steps each."""
     env = make_unwrapped(scenario, config={"fast_road": fast, "low_level": "highway"})
     rng = np.random.default_rng(seed)
     states, results = [], []
-    for c, cell in enumerate(CELLS):
+    for c, cell in enumerate(cells):
         env.reset(seed=seed * 1000 + c, options={"cell": cell})
         assert (type(env.road) is FastRoad) == fast and (type(env.road) is Road) == (not fast)
         assert all(type(v) is (FastIDMVehicle if fast else IDMVehicle) for v in env.road.vehicles[1:])
+        if recast:
+            recast(env)
         record(env, states)
         episode = 0
         for _ in range(STEPS_PER_CELL):
@@ -57,14 +74,41 @@ def drive(scenario: str, fast: bool, seed: int) -> tuple[list, list]:
             if terminated or truncated:
                 episode += 1
                 env.reset(seed=seed * 1000 + c + 100 * episode)
+                if recast:
+                    recast(env)
                 record(env, states)
     return states, results
 
 
+@pytest.fixture
+def batch_calls(monkeypatch) -> dict:
+    """Counts how the compiled IDM batch served `FastRoad.act`: batched runs, fallbacks, follow_road hand-backs."""
+    calls = {"batched": 0, "fallback": 0, "follow_road": 0}
+    act, follow = IDMBatch.act, FastIDMVehicle.follow_road
+
+    def counted_act(self, run):
+        done = act(self, run)
+        calls["batched" if done else "fallback"] += 1
+        return done
+
+    def counted_follow(self):
+        calls["follow_road"] += 1
+        follow(self)
+
+    monkeypatch.setattr(IDMBatch, "act", counted_act)
+    monkeypatch.setattr(FastIDMVehicle, "follow_road", counted_follow)
+    return calls
+
+
 @pytest.mark.parametrize("scenario", ["merging", "overtaking"])
-def test_traffic_identical_to_stock_every_substep(scenario):
+def test_traffic_identical_to_stock_every_substep(scenario, batch_calls):
     stock_states, stock_results = drive(scenario, fast=False, seed=5)
+    batch_calls.update(batched=0, fallback=0, follow_road=0)
     fast_states, fast_results = drive(scenario, fast=True, seed=5)
+    # The compiled batch decided every sub-step with traffic; on merging, routed vehicles crossing lane ends
+    # were handed back to follow_road (overtaking's one road has no next lane to pick).
+    assert batch_calls["fallback"] == 0 and batch_calls["batched"] > 0.7 * len(fast_states)
+    assert (batch_calls["follow_road"] > 0) == (scenario == "merging")
     assert len(stock_states) == len(fast_states) == len(CELLS) * STEPS_PER_CELL * 15
     for k, (a, b) in enumerate(zip(stock_states, fast_states, strict=True)):
         assert a == b, f"sub-step {k} differs"
@@ -73,6 +117,16 @@ def test_traffic_identical_to_stock_every_substep(scenario):
     assert {"collision", "success"} <= outcomes  # the comparison covered crashes and goals
     crashes = sum(any(v[-1] for v in s) for s in stock_states)
     assert crashes > 0
+
+
+@pytest.mark.parametrize("scenario", ["merging", "overtaking"])
+def test_vehicles_acting_on_their_own_between_batched_ones_change_nothing(scenario, batch_calls):
+    cells = ["high/random", "medium/aggressive", "high/defensive"]
+    stock_states, stock_results = drive(scenario, fast=False, seed=9, cells=cells)
+    fast_states, fast_results = drive(scenario, fast=True, seed=9, cells=cells, recast=recast_every_other)
+    assert batch_calls["batched"] > len(fast_states)  # several runs per sub-step
+    assert fast_states == stock_states
+    assert fast_results == stock_results
 
 
 def test_closest_lane_matches_stock_everywhere():
@@ -98,6 +152,26 @@ def test_vecdot_is_the_dot_of_lane_coordinates():
     assert np.array_equal(
         np.vecdot(delta[None], direction[:7, None]), [[np.dot(a, b) for a in delta] for b in direction[:7]]
     )
+
+
+@njit
+def _dot2(a, b):
+    return a[0] * b[0] + a[1] * b[1]
+
+
+@njit
+def _wrap(x):
+    return (x + np.pi) % (2 * np.pi) - np.pi
+
+
+def test_compiled_arithmetic_has_numpys_bits():
+    """The kernels' plain arithmetic: np.dot of 2-vectors, Python's float % and np.power(x, 2) give the same bits."""
+    rng = np.random.default_rng(3)
+    delta, direction = rng.uniform(-300, 300, (20000, 2)), rng.uniform(-1, 1, (20000, 2))
+    assert all(_dot2(a, b) == np.dot(a, b) for a, b in zip(delta, direction, strict=True))
+    angles = rng.uniform(-20, 20, 20000)
+    assert np.array_equal([_wrap(a) for a in angles], (angles + np.pi) % (2 * np.pi) - np.pi)
+    assert np.array_equal(np.power(delta, 2), delta * delta)
 
 
 def test_ufuncs_on_arrays_equal_ufuncs_on_scalars():
