@@ -2,13 +2,15 @@
 
 highway-env spends its time in per-vehicle Python: the bicycle-model step and
 `get_closest_lane_index` (every vehicle, every sub-step, every lane), `neighbour_vehicles`
-(several calls per IDM vehicle per sub-step, each over all vehicles) and the pairwise collision
-checks. `FastRoad.step` integrates every vehicle at once with numpy (the stock expressions, row
-by row), finds all closest lanes in one vectorized bound pass, and prunes collision pairs; its
-`act` shares one `Frame` (lane coordinates, directions) among all vehicles of a sub-step. Every
-bound carries a safety margin far above its rounding error and the stock scalar code decides
-whenever more than one candidate survives, so every decision, tie-break included, is the same.
-tests/sim/test_traffic_equivalence.py compares whole trajectories against the stock classes.
+(several calls per IDM vehicle per sub-step, each over all vehicles), IDM/MOBIL and the pairwise
+collision checks. `FastRoad.act` lets all IDM vehicles decide in one compiled batch (`idm_batch`);
+`FastRoad.step` integrates every vehicle at once, finds all closest lanes in one compiled bound
+pass and prunes collision pairs (`step_kernel`); numpy computes every transcendental function, so
+the arithmetic is the stock one. Every bound carries a safety margin far above its rounding
+error and the stock scalar code decides whenever more than one candidate survives, so every
+decision, tie-break included, is the same. Vehicles the batches cannot express act and step
+through their own methods, with a shared `Frame`. tests/sim/test_traffic_equivalence.py compares
+whole trajectories against the stock classes.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from highway_env.vehicle.behavior import IDMVehicle
 from highway_env.vehicle.kinematics import Vehicle
 
 from learningflow.sim.envs import step_kernel as K
-from learningflow.sim.envs.frame import Frame, LaneTable
+from learningflow.sim.envs.frame import Frame, LaneTable, positions
 from learningflow.sim.envs.idm_batch import IDMBatch, batchable
 from learningflow.sim.envs.step_kernel import MARGIN
 
@@ -232,14 +234,13 @@ class FastRoad(Road):
 
     def _step_batch(self, batch: list, dt: float) -> None:
         """`Vehicle.step` (and IDM's timer) of every vehicle in `batch`: step_kernel plus numpy's trigonometry."""
-        state = np.array(
-            [
-                (*v.position, v.heading, v.speed, v.action["steering"], v.action["acceleration"], v.MAX_SPEED,
-                 v.MIN_SPEED, v.LENGTH / 2, v.crashed)
-                for v in batch
-            ],
-            dtype=float,
-        )  # fmt: skip
+        state = np.empty((len(batch), 10))
+        state[:, : K.PSI] = positions(batch)
+        state[:, K.PSI :] = [
+            (v.heading, v.speed, v.action["steering"], v.action["acceleration"], v.MAX_SPEED, v.MIN_SPEED,
+             v.LENGTH / 2, v.crashed)
+            for v in batch
+        ]  # fmt: skip
         K.clip_actions(state)
         # slip angle beta = atan(tan(delta) / 2) at the centre of gravity, the course psi + beta
         beta = np.arctan(1 / 2 * np.tan(state[:, K.STEER]))
@@ -269,9 +270,9 @@ class FastRoad(Road):
         """Stock pairwise `handle_collisions` (stock order), on the pairs `K.collision_pairs` keeps."""
         vehicles, objects = self.vehicles, self.objects
         everyone = vehicles + objects
-        table = np.array(
-            [(*e.position, e.heading, e.speed, e.LENGTH, e.WIDTH, e.diagonal) for e in everyone], dtype=float
-        ).reshape(-1, 7)
+        table = np.empty((len(everyone), 7))
+        table[:, :2] = positions(everyone)
+        table[:, 2:] = [(e.heading, e.speed, e.LENGTH, e.WIDTH, e.diagonal) for e in everyone]
         pairs = np.empty((len(vehicles) * len(everyone), 2), dtype=np.int64)
         count = K.collision_pairs(table, len(vehicles), dt, pairs)
         for i, j in pairs[:count].tolist():

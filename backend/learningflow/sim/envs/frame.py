@@ -15,6 +15,11 @@ from highway_env.road.lane import AbstractLane, SineLane, StraightLane
 from highway_env.vehicle.objects import Landmark
 
 
+def positions(entities: list) -> np.ndarray:
+    """(n, 2) array of the entities' positions (one concatenation: far cheaper than unpacking each)."""
+    return np.concatenate([e.position for e in entities]).reshape(-1, 2)
+
+
 class LaneCoords:
     """Every entity's (s, lateral) on one lane, and who is on it (stock `on_lane`, margin 1)."""
 
@@ -75,7 +80,7 @@ class Frame:
     def __init__(self, road) -> None:
         self.entities = road.vehicles + road.objects
         self.index = {id(e): k for k, e in enumerate(self.entities)}
-        self.pos = np.array([e.position for e in self.entities], dtype=float).reshape(-1, 2)
+        self.pos = positions(self.entities) if self.entities else np.zeros((0, 2))
         self._lanes: dict[int, LaneCoords] = {}
         self.table: LaneTable | None = getattr(road.network, "lane_table", lambda: None)()
         self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None

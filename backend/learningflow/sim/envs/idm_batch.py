@@ -23,6 +23,7 @@ from highway_env.vehicle.objects import Landmark
 
 from learningflow.sim.envs import idm_kernel as K
 from learningflow.sim.envs.fastidm import FastIDMVehicle
+from learningflow.sim.envs.frame import positions
 
 # Methods whose stock bodies the batch reproduces: a subclass overriding one acts alone.
 REPRODUCED = (
@@ -164,7 +165,8 @@ class IDMBatch:
         ei = np.full((len(entities), 2), -1, dtype=np.int64)
         ei[:n, K.LANE], ei[:n, K.TARGET] = lanes, targets
         ef = np.empty((len(entities), 7))
-        ef[:, : K.DX] = [(*e.position, e.speed, e.heading) for e in entities]
+        ef[:, : K.SPEED] = positions(entities)
+        ef[:, K.SPEED : K.DX] = [(e.speed, e.heading) for e in entities]
         psi = ef[:, K.PSI]
         ef[:, K.DX], ef[:, K.DY] = np.cos(psi), np.sin(psi)  # stock `direction`
         lf = cols.floats

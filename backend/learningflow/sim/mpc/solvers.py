@@ -53,9 +53,14 @@ def _jit_options(directory: str) -> dict:
     }
 
 
+# Outputs and timers nobody reads: the parameter multipliers and per-function timings (~10 % of an SQP solve).
+_UNUSED_OUTPUTS = {"calc_lam_p": False, "record_time": False}
+
+
 def _ipopt_options(cfg: MPCConfig) -> dict:
     """IPOPT tuned for small dense MPC problems, silent."""
     return {
+        **_UNUSED_OUTPUTS,
         "print_time": False,
         "error_on_fail": False,
         "ipopt": {
@@ -77,13 +82,20 @@ def _ipopt_options(cfg: MPCConfig) -> dict:
 def _sqp_options(cfg: MPCConfig, prob: NLPProblem) -> dict:
     """Textbook SQP with the dense qrqp QP solver and a Gauss-Newton Hessian, silent."""
     return {
+        **_UNUSED_OUTPUTS,
         "print_time": False,
         "print_header": False,
         "print_iteration": False,
         "print_status": False,
         "error_on_fail": False,
         "qpsol": "qrqp",
-        "qpsol_options": {"print_iter": False, "print_header": False, "print_info": False, "error_on_fail": False},
+        "qpsol_options": {
+            "print_iter": False,
+            "print_header": False,
+            "print_info": False,
+            "error_on_fail": False,
+            "record_time": False,
+        },  # fmt: skip
         "hess_lag": gauss_newton_hessian(prob),
         "max_iter": cfg.max_iter,
         "tol_pr": 1e-6,
