@@ -54,6 +54,7 @@ class LearningFlowEnv(AbstractEnv):
     SCENARIO = ""
     REWARD = ""  # the manual reward's file (default_rewards/<REWARD>.py); "": the scenario's own
     CONFIG_DEFAULTS: dict = {}
+    TRAFFIC_OVERRIDES: dict = {}  # IDM/MOBIL attributes set on every surrounding vehicle after its style
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 2}
 
     paths: dict[int, LanePath]

@@ -90,6 +90,7 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
                     speed,
                     style_for(self.cell, rng),
                     self.traffic_class,
+                    self.TRAFFIC_OVERRIDES,
                 )
                 v.plan_route_to("d")
 

@@ -67,6 +67,7 @@ class OvertakingEnv(LearningFlowEnv):
                     speed,
                     style_for(self.cell, rng),
                     self.traffic_class,
+                    self.TRAFFIC_OVERRIDES,
                 )
 
 

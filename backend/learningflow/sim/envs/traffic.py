@@ -42,10 +42,18 @@ def apply_style(vehicle: IDMVehicle, style: str) -> None:
 
 
 def spawn(
-    road: Road, lane: AbstractLane, s: float, speed: float, style: str, cls: type[IDMVehicle] = IDMVehicle
+    road: Road,
+    lane: AbstractLane,
+    s: float,
+    speed: float,
+    style: str,
+    cls: type[IDMVehicle] = IDMVehicle,
+    overrides: dict | None = None,
 ) -> IDMVehicle:
-    """An IDM vehicle (of class `cls`) on `lane` at arc length s, cruising at `speed`."""
+    """An IDM vehicle (of class `cls`) on `lane` at arc length s, cruising at `speed`; `overrides` after its style."""
     v = cls(road, lane.position(s, 0.0), lane.heading_at(s), speed, target_speed=speed)
     apply_style(v, style)
+    for name, value in (overrides or {}).items():
+        setattr(v, name, value)
     road.vehicles.append(v)
     return v
