@@ -5,7 +5,7 @@ the same seeds and the same random policy actions, over every density and motion
 scenarios, and every vehicle's position, speed, heading, lane and crash flag is compared after
 every simulation sub-step, together with each step's reward, termination and outcome. The
 comparison is exact (==, not a tolerance): every vectorized expression is the stock one
-applied row by row, and the last two tests pin the two numpy facts that rests on.
+applied row by row or the stock arithmetic compiled, and three tests pin the numerical facts that rests on.
 """
 
 from __future__ import annotations
@@ -137,7 +137,10 @@ def test_closest_lane_matches_stock_everywhere():
     points = rng.uniform([-20, -8], [480, 22], size=(1500, 2))
     headings = rng.uniform(-np.pi, np.pi, size=1500)
     expected = [stock.get_closest_lane_index(p, h) for p, h in zip(points, headings, strict=True)]
-    assert fast.closest_lane_indices(points, headings) == expected
+    state = np.zeros((len(points), 3))
+    state[:, :2], state[:, 2] = points, headings
+    lanes = fast.indexed_lanes()
+    assert [lanes[k][0] for k in fast.closest_rows(state)] == expected
     for p, h in zip(points[:300], headings[:300], strict=True):
         for heading in (None, float(h)):
             assert fast.get_closest_lane_index(p, heading) == stock.get_closest_lane_index(p, heading)

@@ -5,12 +5,12 @@ highway-env spends its time in per-vehicle Python: the bicycle-model step and
 (several calls per IDM vehicle per sub-step, each over all vehicles), IDM/MOBIL and the pairwise
 collision checks. `FastRoad.act` lets all IDM vehicles decide in one compiled batch (`idm_batch`);
 `FastRoad.step` integrates every vehicle at once, finds all closest lanes in one compiled bound
-pass and prunes collision pairs (`step_kernel`); numpy computes every transcendental function, so
-the arithmetic is the stock one. Every bound carries a safety margin far above its rounding
-error and the stock scalar code decides whenever more than one candidate survives, so every
-decision, tie-break included, is the same. Vehicles the batches cannot express act and step
-through their own methods, with a shared `Frame`. tests/sim/test_traffic_equivalence.py compares
-whole trajectories against the stock classes.
+pass and prunes collision pairs (`step_kernel`); numpy computes every transcendental function that
+feeds a state, so the arithmetic is the stock one (the pruning bounds may use numba's). Every
+bound carries a safety margin far above its rounding error and the stock scalar code decides
+whenever more than one candidate survives, so every decision, tie-break included, is the same.
+Vehicles the batches cannot express act and step through their own methods, with a shared
+`Frame`. tests/sim/test_traffic_equivalence.py compares whole trajectories against the stock classes.
 """
 
 from __future__ import annotations
@@ -65,7 +65,7 @@ class FastRoadNetwork(RoadNetwork):
                                 float,
                                 (*lane.start, *lane.direction, *lane.direction_lateral, lane.length, lane.heading),
                             ),
-                            float(lane.amplitude) if sine else 0.0,
+                            abs(float(lane.amplitude)) if sine else 0.0,  # |r| >= |r_base| - |A|
                             not sine,
                         )
                     )
@@ -128,33 +128,23 @@ class FastRoadNetwork(RoadNetwork):
             self._frame_table_of = lanes
         return table
 
-    def closest_lane_indices(self, pos: np.ndarray, heading: np.ndarray) -> list:
-        """`get_closest_lane_index` of every row of `pos` (m, 2) with `heading` (m,), batched.
-
-        The distance bounds of the scalar version for all vehicles x lanes in one compiled pass;
-        a vehicle with a single surviving lane gets it directly, others go through the scalar
-        (stock-exact) evaluation.
-        """
-        if not self.batch_lookup():
-            return [self.get_closest_lane_index(p, h) for p, h in zip(pos, heading, strict=True)]
-        lanes = self._lane_table()[0]
-        state = np.zeros((len(pos), 3))
-        state[:, :2], state[:, 2] = pos, heading
-        return [lanes[k][0] for k in self._closest_rows(state, pos, heading)]
-
     def batch_lookup(self) -> bool:
-        """Every lane has distance bounds (straight or sine), so `_closest_rows` applies."""
+        """Every lane has distance bounds (straight or sine), so `closest_rows` applies."""
         _, bounds, other = self._lane_table()
         return bool(bounds) and not other
 
-    def _closest_rows(self, state: np.ndarray, pos, heading) -> list:
-        """Lane rows (`_lane_table` order) of `get_closest_lane_index` for `state`'s PX, PY, PSI columns."""
+    def closest_rows(self, state: np.ndarray) -> list:
+        """Per row of `state` (columns PX, PY, PSI of step_kernel) the row in `indexed_lanes()` of the stock
+        `get_closest_lane_index`: the compiled bound pass, and the scalar stock evaluation where it cannot decide."""
         rows = np.empty(len(state), dtype=np.int64)
         K.closest_lanes(state, self._bound_matrix(), rows)
         out = rows.tolist()
         if -1 in out:  # several lanes within the margin: the stock distances decide, stock order
             index = {ix: k for k, (ix, _) in enumerate(self._lane_table()[0])}
-            out = [k if k >= 0 else index[self.get_closest_lane_index(pos[i], heading[i])] for i, k in enumerate(out)]
+            out = [
+                k if k >= 0 else index[self.get_closest_lane_index(state[i, :2], state[i, K.PSI])]
+                for i, k in enumerate(out)
+            ]
         return out
 
 
@@ -174,9 +164,13 @@ BATCH_STEPS = (Vehicle.step, IDMVehicle.step)  # step() bodies FastRoad.step rep
 
 
 def _batchable(vehicle) -> bool:
-    """Its step() and lane update are the stock ones, which `_step_batch` reproduces."""
+    """Its step(), action clipping and lane update are the stock ones, which `_step_batch` reproduces."""
     cls = type(vehicle)
-    return cls.step in BATCH_STEPS and cls.on_state_update is Vehicle.on_state_update
+    return (
+        cls.step in BATCH_STEPS
+        and cls.clip_actions is Vehicle.clip_actions
+        and cls.on_state_update is Vehicle.on_state_update
+    )
 
 
 class FastRoad(Road):
@@ -246,8 +240,13 @@ class FastRoad(Road):
         beta = np.arctan(1 / 2 * np.tan(state[:, K.STEER]))
         course = state[:, K.PSI] + beta
         K.integrate(state, np.cos(course), np.sin(course), np.sin(beta), dt)
+        for i, v in enumerate(batch):
+            if v.impact is not None:  # a collision's push-out of the last sub-step, before the lane lookup
+                state[i, : K.PSI] += v.impact
+                v.crashed = True
+                v.impact = None
         network = self.network
-        rows = network._closest_rows(state, state[:, :2], state[:, K.PSI]) if network.batch_lookup() else None
+        rows = network.closest_rows(state) if network.batch_lookup() else None
         lanes = network.indexed_lanes() if rows is not None else None
         for i, (x, y, psi, speed, steer, acc) in enumerate(state[:, : K.MAX_SPEED].tolist()):
             v = batch[i]
@@ -256,10 +255,6 @@ class FastRoad(Road):
                 v.timer += dt
             position = v.position
             position[0], position[1] = x, y
-            if v.impact is not None:  # a collision's push-out of the last sub-step
-                position += v.impact
-                v.crashed = True
-                v.impact = None
             v.heading, v.speed = psi, speed
             if rows is None:
                 v.on_state_update()

@@ -46,7 +46,6 @@ class LaneTable:
 
     def __init__(self, lanes: list[AbstractLane]) -> None:
         simple = [lane for lane in lanes if type(lane) in (StraightLane, SineLane)]
-        self.lanes = simple
         self.complete = len(simple) == len(lanes)  # rows are then the lanes in the network's order
         self.row = {id(lane): i for i, lane in enumerate(simple)}
         self.start = np.array([lane.start for lane in simple], dtype=float).reshape(-1, 1, 2)
@@ -85,7 +84,6 @@ class Frame:
         self.table: LaneTable | None = getattr(road.network, "lane_table", lambda: None)()
         self._arrays: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._rows: tuple[list, list, list] | None = None
-        self._motion: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
         self._closing: list | None = None
 
     def fresh_for(self, road) -> bool:
@@ -99,18 +97,6 @@ class Frame:
             eligible = np.array([not isinstance(e, Landmark) for e in self.entities], dtype=bool)
             self._arrays = self.table.coords(self.pos, eligible)
         return self._arrays
-
-    def motion(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """Every entity's heading and speed, and every pair's closing speed (i on j, row i)."""
-        if self._motion is None:
-            heading = np.array([float(e.heading) for e in self.entities])
-            speed = np.array([float(e.speed) for e in self.entities])
-            direction = np.stack([np.cos(heading), np.sin(heading)], axis=1)  # stock `direction`
-            velocity = speed[:, None] * direction  # stock `velocity` = speed * direction
-            # Stock `np.dot(e_i.velocity - e_j.velocity, e_i.direction)`.
-            closing = np.vecdot(velocity[:, None, :] - velocity[None, :, :], direction[:, None, :])
-            self._motion = heading, speed, closing
-        return self._motion
 
     def coords(self, lane: AbstractLane) -> LaneCoords:
         found = self._lanes.get(id(lane))
@@ -142,5 +128,9 @@ class Frame:
     def closing(self, i: int, j: int) -> float:
         """Stock `np.dot(e_i.velocity - e_j.velocity, e_i.direction)`: i's closing speed on j."""
         if self._closing is None:
-            self._closing = self.motion()[2].tolist()
+            heading = np.array([float(e.heading) for e in self.entities])
+            speed = np.array([float(e.speed) for e in self.entities])
+            direction = np.stack([np.cos(heading), np.sin(heading)], axis=1)  # stock `direction`
+            velocity = speed[:, None] * direction  # stock `velocity` = speed * direction
+            self._closing = np.vecdot(velocity[:, None, :] - velocity[None, :, :], direction[:, None, :]).tolist()
         return self._closing[i][j]

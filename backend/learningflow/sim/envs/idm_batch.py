@@ -19,7 +19,7 @@ import numpy as np
 from highway_env.road.lane import SineLane
 from highway_env.vehicle.controller import ControlledVehicle
 from highway_env.vehicle.kinematics import Vehicle
-from highway_env.vehicle.objects import Landmark
+from highway_env.vehicle.objects import Landmark, RoadObject
 
 from learningflow.sim.envs import idm_kernel as K
 from learningflow.sim.envs.fastidm import FastIDMVehicle
@@ -85,13 +85,20 @@ class LaneColumns:
                 )  # fmt: skip
             )
         self.floats = np.array(rows, dtype=float).reshape(-1, 15)
+        self.lanes = lanes
         # heading_at on a sine lane: + arctan(A w cos(w s + phi)), A w as the stock code multiplies it
         self.has_sine = any(type(lane) is SineLane for lane in lanes)
         self.amp_puls = np.array([lane.amplitude * lane.pulsation if type(lane) is SineLane else 0.0 for lane in lanes])
 
+    def refresh(self) -> None:
+        """Re-read the lane attributes a scenario may change after building the road (speed limit, forbidden)."""
+        lanes = self.lanes
+        self.floats[:, K.LIMIT] = [math.nan if lane.speed_limit is None else lane.speed_limit for lane in lanes]
+        self.ints[:, K.FORBIDDEN] = [bool(lane.forbidden) for lane in lanes]
+
 
 class RunConstants:
-    """One run's vehicles: entity indices and float parameters (styles are set at spawn, read once)."""
+    """One run's vehicles this sub-step: entity indices and IDM/MOBIL/steering parameters (read every time)."""
 
     def __init__(self, run: list, position: dict) -> None:
         self.cam, self.delta = run[0].COMFORT_ACC_MAX, run[0].DELTA
@@ -109,12 +116,33 @@ class RunConstants:
         return cls(run, position)
 
 
+def _entity_key(road) -> tuple:
+    """What the batch's entity tables depend on: who is on the road, of which class, vehicle or object."""
+    return len(road.vehicles), tuple((id(e), type(e)) for e in road.vehicles + road.objects)
+
+
+_STOCK_VIEWS: dict[type, bool] = {}
+
+
+def stock_views(entity) -> bool:
+    """Its class reads as the kernel assumes: stock `direction`, `velocity`, `lane_distance_to` (cached per class)."""
+    cls = type(entity)
+    found = _STOCK_VIEWS.get(cls)
+    if found is None:
+        base = Vehicle if issubclass(cls, Vehicle) else RoadObject
+        found = cls.direction is base.direction and cls.velocity is base.velocity
+        if issubclass(cls, Vehicle):
+            found = found and cls.lane_distance_to in (Vehicle.lane_distance_to, FastIDMVehicle.lane_distance_to)
+        _STOCK_VIEWS[cls] = found
+    return found
+
+
 class IDMBatch:
-    """The kernel's view of one road's entities; rebuilt whenever the road's entities change."""
+    """The kernel's view of one road's entities; rebuilt whenever the road's entities or their classes change."""
 
     def __init__(self, road, columns: LaneColumns, entities: list) -> None:
         self.road, self.columns, self.entities = road, columns, entities
-        self.key = [id(e) for e in entities]
+        self.key = _entity_key(road)
         self.n_vehicles = len(road.vehicles)
         self.eb = np.array(
             [(not isinstance(e, Landmark), isinstance(e, Vehicle), isinstance(e, ControlledVehicle)) for e in entities],
@@ -122,36 +150,33 @@ class IDMBatch:
         ).reshape(-1, 3)
         self.controlled = self.eb[: self.n_vehicles, K.IS_CONTROLLED].tolist()
         self.position = {id(e): k for k, e in enumerate(entities)}
-        self._runs: dict[tuple, RunConstants | None] = {}
 
     @classmethod
     def for_road(cls, road) -> IDMBatch | None:
-        """The road's batch, or None when its lanes are not all straight or sine lanes."""
+        """The road's batch, or None when the arrays cannot express it: lanes other than straight or sine ones,
+        neighbours over connected lanes, a vehicle among the road's objects, an entity class with its own views."""
         network = road.network
         lanes_of = getattr(network, "indexed_lanes", None)
         if lanes_of is None or road.neighbour_vehicles_connected_lanes:
             return None
-        entities = road.vehicles + road.objects
+        lanes = lanes_of()
+        columns = getattr(network, "_lane_columns", None)
+        if columns is None or columns[0] is not lanes:  # built once per set of lanes (add_lane starts a new one)
+            if not network.lane_table().complete:
+                return None
+            columns = network._lane_columns = (lanes, LaneColumns(lanes, network.graph))
         batch = getattr(road, "_idm_batch", None)
-        if batch is None or batch.key != [id(e) for e in entities]:
-            lanes = lanes_of()
-            columns = getattr(network, "_lane_columns", None)
-            if columns is None or columns[0] is not lanes:
-                if not network.lane_table().complete:
-                    return None
-                columns = network._lane_columns = (lanes, LaneColumns(lanes, network.graph))
+        if batch is None or batch.columns is not columns[1] or batch.key != _entity_key(road):
+            entities = road.vehicles + road.objects
+            if any(isinstance(o, Vehicle) for o in road.objects) or not all(stock_views(e) for e in entities):
+                return None
             batch = road._idm_batch = cls(road, columns[1], entities)
+        batch.columns.refresh()
         return batch
-
-    def constants(self, run: list) -> RunConstants | None:
-        key = tuple(id(v) for v in run)
-        if key not in self._runs:
-            self._runs[key] = RunConstants.of(run, self.position)
-        return self._runs[key]
 
     def act(self, run: list) -> bool:
         """Decide (stock `act`) every vehicle of `run`, in order; False if the arrays cannot (nothing changed)."""
-        const = self.constants(run)
+        const = RunConstants.of(run, self.position)
         if const is None:
             return False
         cols, entities, n = self.columns, self.entities, self.n_vehicles

@@ -36,7 +36,7 @@ class LanePath:
 
     def positions_headings(self, s: np.ndarray, r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Vectorized `position` and `heading_at` for arrays of (s, r): (N, 2) and (N,)."""
-        if len(self.lanes) == 1:
+        if len(self.lanes) == 1 or not len(s):
             return self._on_lane(0, s, r)
         seg = np.clip(np.searchsorted(self.starts, s, side="right") - 1, 0, len(self.lanes) - 1)
         if seg[0] == seg[-1] and (seg == seg[0]).all():  # the usual case: the whole horizon on one lane

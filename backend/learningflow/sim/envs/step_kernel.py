@@ -59,7 +59,7 @@ def closest_lanes(state, bounds, out) -> None:
     """Per vehicle the only lane that can be `get_closest_lane_index`'s, or -1 when several can.
 
     Lower bound of the stock distance |r| + max(s - length, 0) + max(-s, 0) + |wrapped heading
-    error| on a straight lane (exact there) or a sine lane (|r| >= |r_base| - amplitude, heading
+    error| on a straight lane (exact there) or a sine lane (|r| >= |r_base| - |amplitude|, heading
     term >= 0); only lanes whose bound reaches the best exact distance + MARGIN can be the argmin.
     """
     n_lanes = bounds.shape[0]
