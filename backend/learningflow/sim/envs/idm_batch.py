@@ -103,7 +103,7 @@ class RunConstants:
     def __init__(self, run: list, position: dict) -> None:
         self.cam, self.delta = run[0].COMFORT_ACC_MAX, run[0].DELTA
         params = [[getattr(v, name) for name in PARAMS] + [v.LENGTH / 2, 0.0] for v in run]
-        self.vf = np.array(params, dtype=float)  # + HALF_LENGTH, TIMER (set per sub-step)
+        self.vf = np.array(params, dtype=float)  # + HALF_LENGTH, TIMER (set by `act`)
         self.vi = np.array([(position[id(v)], 0, bool(v.enable_lane_change), -1, 0) for v in run], dtype=np.int64)
         self.max_steering = [float(v.MAX_STEERING_ANGLE) for v in run]
 
@@ -203,7 +203,7 @@ class IDMBatch:
         sin_wave = np.sin(wave) if cols.has_sine else wave  # (unread on straight lanes)
         K.sine_offsets_and_speed_ratios(lf, ef, ei, lat_all, sin_wave, target_speed, ratio, n)
         ef[:, K.POWER] = np.power(ratio, const.delta)
-        vf, vi = const.vf.copy(), const.vi.copy()
+        vf, vi = const.vf, const.vi
         vf[:, K.TIMER] = [v.timer for v in run]
         vi[:, K.CRASHED :] = [(v.crashed, v.enable_lane_change, route_lane(v), bool(v.route)) for v in run]
         out = np.zeros((len(run), 3))
