@@ -283,3 +283,38 @@ def test_the_trainer_loads_only_plain_data_from_env_processes(isolated_parent, t
         for process in vec.processes:
             process.kill()
         vec.closed = True
+
+
+@pytest.mark.parametrize("scenario", ["merging", "overtaking"])
+def test_an_isolated_env_process_steps_with_no_compiled_traffic_kernels_cached(scenario, tmp_path):
+    """numba compiles the traffic kernels at their first call and writes its cache; an isolated env
+    process may not write there, so a fresh install must compile them before the process restricts itself."""
+    cache = tmp_path / "numba-cache"
+    script = textwrap.dedent(
+        f"""
+        import numpy as np
+        from learningflow.rl.envs import EnvFactory
+        from learningflow.rl.isolated_vec_env import IsolatedSubprocVecEnv
+        from learningflow.sim.scenarios import default_reward_code
+
+        code = default_reward_code({scenario!r})
+        factory = EnvFactory({scenario!r}, code, "high/random", 0.0, 0, "ppo", isolate=True)
+        vec = IsolatedSubprocVecEnv([factory], start_method="forkserver")
+        vec.reset()
+        rng = np.random.default_rng(0)
+        for _ in range(150):  # several episodes (the vec env resets them): lane ends, crashes, new vehicles
+            vec.step(rng.integers([0, 0, 0], [5, 5, 3])[None])
+        vec.close()
+        print("stepped")
+        """
+    )
+    done = subprocess.run(
+        [sys.executable, "-c", script],
+        capture_output=True,
+        text=True,
+        timeout=180,
+        cwd=Path(__file__).resolve().parents[2],
+        env={**os.environ, "NUMBA_CACHE_DIR": str(cache)},  # an empty cache: every kernel compiles
+    )
+    assert done.stdout.strip().endswith("stepped"), done.stderr[-3000:]
+    assert any(cache.rglob("*.nbi")), "the kernels were compiled before isolation and their cache written"

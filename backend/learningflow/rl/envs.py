@@ -97,8 +97,26 @@ class EnvFactory:
         if self.isolate:  # everything is imported and built: from here on the process only steps
             from learningflow.reward.isolation import isolate
 
+            compile_traffic_kernels(self.scenario)
             isolate(memory_mb=ENV_MEMORY_MB)
         return env
+
+
+def compile_traffic_kernels(scenario: str) -> None:
+    """Step a throwaway env of the scenario so numba compiles (or loads) the traffic kernels now.
+
+    numba compiles a kernel at its first call and writes its cache beside the code; an isolated process
+    may write only its run's directory, so the first call must come before `isolate()`. The throwaway
+    env leaves the real one's random state untouched (about 5 ms once the kernels are cached).
+    """
+    from learningflow.sim.scenarios import make_env
+
+    env = make_env(scenario, cell="high/random")  # the densest traffic: every kernel runs
+    env.reset(seed=0)
+    env.action_space.seed(0)
+    for _ in range(2):
+        env.step(env.action_space.sample())
+    env.close()
 
 
 class CompiledOnFirstCall:
