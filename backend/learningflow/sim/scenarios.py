@@ -86,7 +86,7 @@ SCENARIOS["merging_hard"] = ScenarioSpec(
 )
 SCENARIOS["overtaking_hard"] = ScenarioSpec(
     name="overtaking_hard",
-    description=SCENARIOS["overtaking"].description.replace("at 40-70% of the limit", "at 50-80% of the limit"),
+    description=SCENARIOS["overtaking"].description.replace("at 40-70% of the limit", "at 35-55% of the limit"),
     vehicle_counts=VEHICLE_COUNTS["overtaking_hard"],
     max_steps=SCENARIOS["overtaking"].max_steps,
     route_length=SCENARIOS["overtaking"].route_length,

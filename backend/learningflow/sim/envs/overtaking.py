@@ -72,12 +72,13 @@ class OvertakingEnv(LearningFlowEnv):
 
 
 class OvertakingHardEnv(OvertakingEnv):
-    """Overtaking with more vehicles ahead (2/3/5), closer together and less slow (50-80% of the limit), so passing
-    needs gaps in busier lanes; a candidate for the paper-difficulty calibration (attempt 1 left vanilla PPO at
-    98-100%, docs/results.md). Same road, ego, reward and success as `overtaking`."""
+    """Overtaking with more vehicles ahead (2/3/5), closer together and slower (35-55% of the limit), so following
+    the slowest does not finish the route in time and passing needs gaps in busier lanes. Calibrated (attempt 3,
+    docs/results.md) so that vanilla PPO lands near the paper's vanilla row. Same road, ego, reward and success as
+    `overtaking`."""
 
     SCENARIO = "overtaking_hard"
     REWARD = "overtaking"
     AHEAD = (25.0, 140.0)  # m
-    TRAFFIC_SPEED = (0.5, 0.8)  # x v_limit
+    TRAFFIC_SPEED = (0.35, 0.55)  # x v_limit; following a car at 35% (8.75 m/s) takes 43 s for 380 m: > 40 s
     MIN_GAP = 20.0  # m
