@@ -18,6 +18,7 @@ from learningflow.sim.curriculum import DENSITIES, MOTION_MODES
 from learningflow.sim.envs.fastidm import FastIDMVehicle
 from learningflow.sim.envs.fastroad import FastRoad, FastRoadNetwork
 from learningflow.sim.envs.idm_batch import IDMBatch
+from learningflow.sim.envs.numpy_dot import DOT_ORDER, dot2, fma
 from learningflow.sim.scenarios import make_unwrapped
 from numba import njit
 
@@ -158,8 +159,8 @@ def test_vecdot_is_the_dot_of_lane_coordinates():
 
 
 @njit
-def _dot2(a, b):
-    return a[0] * b[0] + a[1] * b[1]
+def _fused(x0, x1, y0, y1):
+    return fma(x1, y1, x0 * y0)
 
 
 @njit
@@ -168,10 +169,15 @@ def _wrap(x):
 
 
 def test_compiled_arithmetic_has_numpys_bits():
-    """The kernels' plain arithmetic: np.dot of 2-vectors, Python's float % and np.power(x, 2) give the same bits."""
+    """The kernels' arithmetic: `dot2` is np.dot of 2-vectors on this machine (plain or fused, whichever numpy's BLAS
+    does here), Python's float % and np.power(x, 2) give numpy's bits."""
+    assert DOT_ORDER in ("plain", "fused")  # else the batch is off and the trajectory test's no-fallback check fails
     rng = np.random.default_rng(3)
     delta, direction = rng.uniform(-300, 300, (20000, 2)), rng.uniform(-1, 1, (20000, 2))
-    assert all(_dot2(a, b) == np.dot(a, b) for a, b in zip(delta, direction, strict=True))
+    assert all(dot2(a[0], a[1], b[0], b[1]) == np.dot(a, b) for a, b in zip(delta, direction, strict=True))
+    # the two orders differ on these values, so the check above tells them apart
+    pairs = zip(delta, direction, strict=True)
+    assert any(a[0] * b[0] + a[1] * b[1] != _fused(a[0], a[1], b[0], b[1]) for a, b in pairs)
     angles = rng.uniform(-20, 20, 20000)
     assert np.array_equal([_wrap(a) for a in angles], (angles + np.pi) % (2 * np.pi) - np.pi)
     assert np.array_equal(np.power(delta, 2), delta * delta)

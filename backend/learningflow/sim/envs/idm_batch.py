@@ -24,6 +24,7 @@ from highway_env.vehicle.objects import Landmark, RoadObject
 from learningflow.sim.envs import idm_kernel as K
 from learningflow.sim.envs.fastidm import FastIDMVehicle
 from learningflow.sim.envs.frame import positions
+from learningflow.sim.envs.numpy_dot import DOT_ORDER
 
 # Methods whose stock bodies the batch reproduces: a subclass overriding one acts alone.
 REPRODUCED = (
@@ -154,10 +155,11 @@ class IDMBatch:
     @classmethod
     def for_road(cls, road) -> IDMBatch | None:
         """The road's batch, or None when the arrays cannot express it: lanes other than straight or sine ones,
-        neighbours over connected lanes, a vehicle among the road's objects, an entity class with its own views."""
+        neighbours over connected lanes, a vehicle among the road's objects, an entity class with its own views,
+        a numpy whose np.dot the kernels cannot reproduce."""
         network = road.network
         lanes_of = getattr(network, "indexed_lanes", None)
-        if lanes_of is None or road.neighbour_vehicles_connected_lanes:
+        if lanes_of is None or road.neighbour_vehicles_connected_lanes or DOT_ORDER is None:
             return None
         lanes = lanes_of()
         columns = getattr(network, "_lane_columns", None)

@@ -5,7 +5,8 @@ The bodies of highway-env's `IDMVehicle.act` (follow_road's test, `change_lane_p
 `local_coordinates` / `on_lane` / `is_reachable_from`), over arrays, with the stock operation
 order, vehicle after vehicle as the stock loop runs them. Only +, -, *, /, comparisons, %
 and sqrt happen here: IEEE-exact, and LLVM does not contract them into FMAs without fastmath,
-so they give numpy's bits (np.dot of 2-vectors is x0 y0 + x1 y1: tested). Every transcendental
+so they give numpy's bits; np.dot of 2-vectors is `dot2`, in the order this machine's numpy uses
+(`numpy_dot.py`: plain or fused, tested). Every transcendental
 value (sin, cos, arcsin, arctan, tan, the IDM power) is computed by numpy between the kernels,
 because numba's libm differs from numpy's in the last bit. `idm_batch.py` runs the phases;
 tests/sim/test_traffic_equivalence.py compares the trajectories with the stock classes.
@@ -17,6 +18,8 @@ import math
 
 import numpy as np
 from numba import njit
+
+from learningflow.sim.envs.numpy_dot import dot2
 
 # Entity columns: float (position, speed, heading and its direction, (v / v0)^delta of the free-road term), bool, int.
 PX, PY, SPEED, PSI, DX, DY, POWER = range(7)
@@ -51,9 +54,9 @@ def lane_coordinates(ef, lf, s_all, lat_all, wave):
     for lane in range(lf.shape[0]):
         for e in range(ef.shape[0]):
             dx, dy = ef[e, PX] - lf[lane, SX], ef[e, PY] - lf[lane, SY]  # delta = position - start
-            s = dx * lf[lane, D0] + dy * lf[lane, D1]  # np.dot(delta, direction)
+            s = dot2(dx, dy, lf[lane, D0], lf[lane, D1])  # np.dot(delta, direction)
             s_all[lane, e] = s
-            lat_all[lane, e] = dx * lf[lane, L0] + dy * lf[lane, L1]  # np.dot(delta, direction_lateral)
+            lat_all[lane, e] = dot2(dx, dy, lf[lane, L0], lf[lane, L1])  # np.dot(delta, direction_lateral)
             wave[lane, e] = lf[lane, PULS] * s + lf[lane, PHASE]
 
 
@@ -112,7 +115,7 @@ def closing(ef, i, j) -> float:
     """Stock `np.dot(e_i.velocity - e_j.velocity, e_i.direction)`, velocity = speed * direction."""
     vx = ef[i, SPEED] * ef[i, DX] - ef[j, SPEED] * ef[j, DX]
     vy = ef[i, SPEED] * ef[i, DY] - ef[j, SPEED] * ef[j, DY]
-    return vx * ef[i, DX] + vy * ef[i, DY]
+    return dot2(vx, vy, ef[i, DX], ef[i, DY])
 
 
 @njit(**JIT)
