@@ -3,10 +3,10 @@
 The bodies of highway-env's `IDMVehicle.act` (follow_road's test, `change_lane_policy`,
 `mobil`, `acceleration`, `desired_gap`, `steering_control`, `Road.neighbour_vehicles`, lane
 `local_coordinates` / `on_lane` / `is_reachable_from`), over arrays, with the stock operation
-order, vehicle after vehicle as the stock loop runs them. Only +, -, *, /, comparisons, %
-and sqrt happen here: IEEE-exact, and LLVM does not contract them into FMAs without fastmath,
-so they give numpy's bits; np.dot of 2-vectors is `dot2`, in the order this machine's numpy uses
-(`numpy_dot.py`: plain or fused, tested). Every transcendental
+order, vehicle after vehicle as the stock loop runs them. Only +, -, *, /, comparisons, %,
+sqrt and (in `dot2`) fma happen here: IEEE-exact, and LLVM does not contract them into FMAs
+without fastmath, so they give numpy's bits; np.dot of 2-vectors is `dot2`, in the order this
+machine's numpy uses (`numpy_dot.py`: plain or fused, tested). Every transcendental
 value (sin, cos, arcsin, arctan, tan, the IDM power) is computed by numpy between the kernels,
 because numba's libm differs from numpy's in the last bit. `idm_batch.py` runs the phases;
 tests/sim/test_traffic_equivalence.py compares the trajectories with the stock classes.
