@@ -122,6 +122,38 @@ def test_solvers_reach_the_same_optimum():
         assert a.cost <= b.cost * 1.01 + 1e-6
 
 
+@pytest.mark.parametrize("solver", ["sqp", "ipopt"])
+def test_buffered_solves_match_the_keyword_call_and_own_their_results(solver):
+    """The arrays bound to the solver's buffer feed the NLP exactly as a keyword call would, and a result's
+    controls are a copy: the next solve does not overwrite them."""
+    from learningflow.sim.mpc.nlp import pack_params
+    from learningflow.sim.mpc.solvers import MPCSolver
+
+    s = MPCSolver(MPCConfig(solver=solver))
+    rng = np.random.default_rng(3)
+    w0 = np.zeros(s.problem.n_w)
+    results = []
+    for _ in range(6):
+        state = np.array([0, rng.uniform(-2, 2), rng.uniform(-0.2, 0.2), rng.uniform(5, 30)])
+        s0, r0 = LANES[0].local_coordinates(state[:2])
+        ref = lane_reference(
+            LANES[0], s0=s0, r0=r0, speed=state[3], heading=state[2], v_ref=rng.uniform(5, 30),
+            waypoint_s=s0 + 30, horizon=10, dt=0.1,
+        )  # fmt: skip
+        params = pack_params(state, np.zeros(2), ref)
+        warm = {k: s._in[k].copy() for k in ("lam_x0", "lam_g0")}  # IPOPT's warm multipliers before this solve
+        direct = s._nlpsol(x0=w0, p=params, lbx=s.problem.lbw, ubx=s.problem.ubw, lbg=s.problem.lbg,
+                           ubg=s.problem.ubg, **warm)  # fmt: skip
+        res = s.solve(params, w0)
+        assert res.success
+        np.testing.assert_array_equal(res.w, np.asarray(direct["x"]).ravel())
+        assert res.cost == float(direct["f"])
+        results.append((res.w.copy(), res))
+    assert len({r.w.tobytes() for _, r in results}) == len(results)  # different problems, different plans
+    for kept, res in results:
+        np.testing.assert_array_equal(res.w, kept)
+
+
 def test_failed_solve_falls_back_to_a_safe_counted_command():
     ctl = MPCController(MPCConfig(solver="sqp", max_iter=1))
     state = np.array([0.0, 3.0, 0.3, 20.0])  # far from a reference that jumps: 1 iteration fails
