@@ -45,7 +45,7 @@ def test_a_new_policy_starts_on_the_easiest_cell_and_rehearses_the_target_mix():
     plan = plan_curriculum(memory())
     assert (plan.verdict, plan.cell) == ("start", "empty/normal")
     assert plan.rehearsal.cells == tuple(TARGET_MIX) and plan.rehearsal.share == REHEARSAL_SHARE
-    assert "start on the easiest cell" in plan.lines[0] and "Rehearsal: 30%" in plan.lines[-1]
+    assert "start on the easiest cell" in plan.lines[0] and "Rehearsal: 50%" in plan.lines[-1]
 
 
 def test_evidence_pools_every_cell_played_over_the_window():

@@ -18,7 +18,7 @@ from learningflow.sim.scenarios import default_reward_code
 
 STAGES, EPISODES, SEED = 4, 75, 0
 # training success % per stage of this loop (merging, highway controller), measured when the rules were last changed
-RECORDED = [64.0, 90.7, 94.7, 93.3]  # cells: empty/normal, empty/normal, low/normal, low/random
+RECORDED = [60.0, 90.7, 78.7, 94.7]  # cells: empty/normal, empty/normal, low/normal, low/normal (rehearsal share 0.5)
 BAND = 15.0  # points either side: the machine's float order and library versions may shift a stage this much
 
 

@@ -131,10 +131,10 @@ def test_bad_steering_is_a_422_naming_the_field_and_stores_nothing(agent_stack, 
 
 def test_the_agents_rehearsal_trains_beside_their_cell_and_is_shown(agent_stack):
     run_id, first = _first(agent_stack, total_episodes=40, stage_episodes=20)
-    assert first["curriculum_cell"] == "empty/normal" and first["rehearsal"]["share"] == 0.3
+    assert first["curriculum_cell"] == "empty/normal" and first["rehearsal"]["share"] == 0.5
     assert set(first["rehearsal"]["cells"]) == {"empty/random", "low/random", "medium/random", "high/random"}
     page = agent_stack.http.get(f"/proposals/{first['id']}").text
-    assert 'id="proposal-rehearsal"' in page and "Rehearsal: 30% of the episodes not picked by eps" in page
+    assert 'id="proposal-rehearsal"' in page and "Rehearsal: 50% of the episodes not picked by eps" in page
     agent_stack.http.post(f"/api/proposals/{first['id']}/approve", json={"eps": 0.0}).raise_for_status()
     _next_proposal(agent_stack, run_id, first["id"])
     episodes = agent_stack.http.get(f"/api/runs/{run_id}/episodes").raise_for_status().json()

@@ -32,7 +32,7 @@ STEP_BACK_AT = 0.3  # success below which (collisions dominating) the policy ste
 COLLISION_RISE = 0.10  # collision-rate rise on the same cell, stage to stage, that steps back
 PLATEAU_STAGES = 3  # stages held on one cell after which a plateau moves on
 PLATEAU_GAIN = 0.05  # success gain over those stages below which the cell has plateaued
-REHEARSAL_SHARE = 0.3  # share of the non-eps episodes replaying the rehearsal cells
+REHEARSAL_SHARE = 0.5  # share of the non-eps episodes replaying the rehearsal cells (the most Rehearsal allows)
 RECENT_MASTERED = 2  # mastered path cells rehearsed beside the target mix
 
 # Easy-to-hard path: density first, each density first with normal drivers, then the random mix.
