@@ -142,23 +142,16 @@ class MPCSolver:
         A keyword call converts 8 inputs and 6 outputs between numpy and DM on every solve (about a
         fifth of a solve); the buffer reads and writes these arrays in place. The bounds never change.
         """
-        prob, n_g = self.problem, self.problem.g.numel()
-        self._in = {
-            "x0": np.zeros(prob.n_w),
-            "p": np.zeros(prob.p.numel()),
-            "lbx": np.array(prob.lbw, float),
-            "ubx": np.array(prob.ubw, float),
-            "lbg": np.array(prob.lbg, float),
-            "ubg": np.array(prob.ubg, float),
-            "lam_x0": np.zeros(prob.n_w),  # warm multipliers (IPOPT only; zero for the SQP)
-            "lam_g0": np.zeros(n_g),
-        }
-        sizes = {"x": prob.n_w, "f": 1, "g": n_g, "lam_x": prob.n_w, "lam_g": n_g, "lam_p": prob.p.numel()}
-        self._out = {name: np.zeros(sizes[name]) for name in self._nlpsol.name_out()}
-        self._buffer, self._evaluate = self._nlpsol.buffer()
-        for i, name in enumerate(self._nlpsol.name_in()):
+        f, prob = self._nlpsol, self.problem
+        # One array per input and output, sized by the solver itself; the lam_*0 stay zero for the SQP.
+        self._in = {name: np.zeros(f.nnz_in(i)) for i, name in enumerate(f.name_in())}
+        self._out = {name: np.zeros(f.nnz_out(i)) for i, name in enumerate(f.name_out())}
+        for name, bound in (("lbx", prob.lbw), ("ubx", prob.ubw), ("lbg", prob.lbg), ("ubg", prob.ubg)):
+            self._in[name][:] = bound
+        self._buffer, self._evaluate = f.buffer()
+        for i, name in enumerate(f.name_in()):
             self._buffer.set_arg(i, memoryview(self._in[name]))
-        for i, name in enumerate(self._nlpsol.name_out()):
+        for i, name in enumerate(f.name_out()):
             self._buffer.set_res(i, memoryview(self._out[name]))
 
     def solve(self, params: np.ndarray, w0: np.ndarray) -> SolveResult:
