@@ -226,6 +226,15 @@ def test_a_hard_setting_is_its_task_with_more_traffic_and_the_same_reward(hard, 
     env.close()
 
 
+def test_merging_hard_gives_less_time_and_followers_that_cannot_brake_hard():
+    env = make_env("merging_hard", cell="high/random")
+    infos, _ = run_episode(env, stand, 0)
+    assert infos[-1]["outcome"] == "timeout"
+    assert len(infos) == get_scenario("merging_hard").max_steps == 25 < get_scenario("merging").max_steps
+    others = [v for v in env.unwrapped.road.vehicles if v is not env.unwrapped.vehicle]
+    assert len(others) == 10 and all(v.ACC_MAX == 3.0 for v in others)  # every style, aggressive included
+
+
 def test_bad_configs_list_valid_values():
     with pytest.raises(ValueError, match="valid scenarios: merging, overtaking"):
         make_env("roundabout")

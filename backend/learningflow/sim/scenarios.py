@@ -75,11 +75,12 @@ SCENARIOS["merging_hard"] = ScenarioSpec(
     name="merging_hard",
     description=SCENARIOS["merging"].description.replace(
         "Surrounding vehicles drive on the two main lanes",
-        "The ego may merge only on the last 40 m before the barrier. Surrounding vehicles drive close together "
-        "alongside the ego on the two main lanes",
+        "The ego may merge only on the last 40 m before the barrier and has 25 s to reach the target. "
+        "Surrounding vehicles drive close together, closing in from behind the ego, on the two main lanes; "
+        "they brake at most 3 m/s^2 for a car that cuts in, and drive",
     ),
     vehicle_counts=VEHICLE_COUNTS["merging_hard"],
-    max_steps=SCENARIOS["merging"].max_steps,
+    max_steps=25,
     route_length=SCENARIOS["merging"].route_length,
     env_id=ENV_IDS["merging_hard"],
     reward="merging",
