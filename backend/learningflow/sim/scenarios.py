@@ -71,16 +71,18 @@ SCENARIOS: dict[str, ScenarioSpec] = {
 }
 
 
+_MERGING_HARD_STEPS = ENV_CLASSES["merging_hard"].CONFIG_DEFAULTS["max_steps"]  # the env's step budget, 1 s each
 SCENARIOS["merging_hard"] = ScenarioSpec(
     name="merging_hard",
     description=SCENARIOS["merging"].description.replace(
         "Surrounding vehicles drive on the two main lanes",
-        "The ego may merge only on the last 40 m before the barrier and has 25 s to reach the target. "
+        f"The ego may merge only on the last 40 m before the barrier and has {_MERGING_HARD_STEPS} s to reach the "
+        "target. "
         "Surrounding vehicles drive close together, closing in from behind the ego, on the two main lanes; "
         "they brake at most 3 m/s^2 for a car that cuts in, and drive",
     ),
     vehicle_counts=VEHICLE_COUNTS["merging_hard"],
-    max_steps=25,
+    max_steps=_MERGING_HARD_STEPS,
     route_length=SCENARIOS["merging"].route_length,
     env_id=ENV_IDS["merging_hard"],
     reward="merging",
