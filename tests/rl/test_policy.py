@@ -52,6 +52,15 @@ def test_actor_and_critic_learn_at_their_own_rates(env):
     assert sum(len(g["params"]) for g in groups) == len(list(policy.parameters()))
 
 
+@pytest.mark.parametrize("algorithm", ["ppo", "a2c"])
+def test_entropy_bonus_reaches_the_learner(env, algorithm):
+    assert AlgoSettings().ent_coef == 0.0  # the paper states no entropy bonus: SB3's default
+    model = build_model(AlgoSettings(algorithm=algorithm, ent_coef=0.02, n_steps=32, batch_size=16), env, seed=0)
+    assert model.ent_coef == 0.02
+    with pytest.raises(ValueError, match="ent_coef"):
+        parse_settings(AlgoSettings, {"ent_coef": -0.1})
+
+
 def test_unknown_setting_lists_valid_keys():
     with pytest.raises(ValueError, match="unknown AlgoSettings key.*'lr'.*valid keys: algorithm"):
         parse_settings(AlgoSettings, {"lr": 1e-3})

@@ -74,6 +74,7 @@ def _stock(settings: AlgoSettings):
         n_epochs=settings.n_epochs,
         gamma=settings.gamma,
         clip_range=settings.clip_range,
+        ent_coef=settings.ent_coef,
         policy_kwargs={"net_arch": {"pi": arch, "vf": arch}},
         seed=0,
         device="cpu",

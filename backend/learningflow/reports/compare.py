@@ -74,7 +74,7 @@ def _learner(algorithm: str) -> str:
 
     a = AlgoSettings(algorithm=algorithm)
     rates = (
-        f"lr actor {a.actor_lr:g} / critic {a.critic_lr:g}"
+        f"lr actor {a.actor_lr:g} / critic {a.critic_lr:g}, entropy {a.ent_coef:g}"
         if algorithm in ("ppo", "a2c")
         else f"lr {a.learning_rate:g}"
     )

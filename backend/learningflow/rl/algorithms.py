@@ -28,6 +28,7 @@ def build_model(settings: AlgoSettings, env: VecEnv, seed: int) -> BaseAlgorithm
                 batch_size=s.batch_size,
                 n_epochs=s.n_epochs,
                 clip_range=s.clip_range,
+                ent_coef=s.ent_coef,
                 policy_kwargs=policy_kwargs,
                 **common,
             )
@@ -36,6 +37,7 @@ def build_model(settings: AlgoSettings, env: VecEnv, seed: int) -> BaseAlgorithm
             env,
             learning_rate=s.actor_lr,
             n_steps=min(s.n_steps, 8),
+            ent_coef=s.ent_coef,
             policy_kwargs=policy_kwargs,
             **common,
         )

@@ -19,6 +19,7 @@ class AlgoSettings(BaseModel):
     net_arch: tuple[int, ...] = (256, 128)  # hidden sizes of the actor and of the critic MLP
     gamma: float = Field(0.99, gt=0, le=1)
     clip_range: float = Field(0.2, gt=0)  # PPO
+    ent_coef: float = Field(0.0, ge=0)  # PPO/A2C entropy bonus in the loss (the paper states none; SB3's default 0)
     actor_lr: float = Field(5e-4, gt=0)  # PPO/A2C policy network
     critic_lr: float = Field(1e-3, gt=0)  # PPO/A2C value network
     learning_rate: float = Field(5e-4, gt=0)  # DQN/SAC
