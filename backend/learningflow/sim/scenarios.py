@@ -71,15 +71,17 @@ SCENARIOS: dict[str, ScenarioSpec] = {
 }
 
 
-_MERGING_HARD_STEPS = ENV_CLASSES["merging_hard"].CONFIG_DEFAULTS["max_steps"]  # the env's step budget, 1 s each
+_MERGING_HARD = ENV_CLASSES["merging_hard"]  # the description's numbers are the env's own
+_MERGING_HARD_STEPS = _MERGING_HARD.CONFIG_DEFAULTS["max_steps"]  # the env's step budget, 1 s each
+_MERGE_LENGTH = _MERGING_HARD.MERGE_WINDOW[1] - _MERGING_HARD.MERGE_WINDOW[0]  # m, ends at the barrier
 SCENARIOS["merging_hard"] = ScenarioSpec(
     name="merging_hard",
     description=SCENARIOS["merging"].description.replace(
         "Surrounding vehicles drive on the two main lanes",
-        f"The ego may merge only on the last 40 m before the barrier and has {_MERGING_HARD_STEPS} s to reach the "
-        "target. "
+        f"The ego may merge only on the last {_MERGE_LENGTH:g} m before the barrier and has {_MERGING_HARD_STEPS} s "
+        "to reach the target. "
         "Surrounding vehicles drive close together, closing in from behind the ego, on the two main lanes; "
-        "they brake at most 3 m/s^2 for a car that cuts in, and drive",
+        f"they brake at most {_MERGING_HARD.TRAFFIC_OVERRIDES['ACC_MAX']:g} m/s^2 for a car that cuts in, and drive",
     ),
     vehicle_counts=VEHICLE_COUNTS["merging_hard"],
     max_steps=_MERGING_HARD_STEPS,
