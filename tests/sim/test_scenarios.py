@@ -211,7 +211,7 @@ def test_registry_and_descriptions():
     assert "ramp" in text and "high: 8 vehicle(s)" in text and "low/normal" in text
     assert "high: 3 vehicle(s)" in scenario_description("overtaking")
     hard = scenario_description("merging_hard")
-    assert "high: 10 vehicle(s)" in hard and "only on the last 40 m before the barrier" in hard
+    assert "high: 9 vehicle(s)" in hard and "only on the last 40 m before the barrier" in hard
     assert "high: 5 vehicle(s)" in scenario_description("overtaking_hard")
 
 
@@ -230,9 +230,9 @@ def test_merging_hard_gives_less_time_and_followers_that_cannot_brake_hard():
     env = make_env("merging_hard", cell="high/random")
     infos, _ = run_episode(env, stand, 0)
     assert infos[-1]["outcome"] == "timeout"
-    assert len(infos) == get_scenario("merging_hard").max_steps == 25 < get_scenario("merging").max_steps
+    assert len(infos) == get_scenario("merging_hard").max_steps == 26 < get_scenario("merging").max_steps
     others = [v for v in env.unwrapped.road.vehicles if v is not env.unwrapped.vehicle]
-    assert len(others) == 10 and all(v.ACC_MAX == 3.0 for v in others)  # every style, aggressive included
+    assert len(others) == 9 and all(v.ACC_MAX == 3.0 for v in others)  # every style, aggressive included
 
 
 def test_bad_configs_list_valid_values():

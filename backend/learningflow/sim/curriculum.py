@@ -76,7 +76,7 @@ VEHICLE_COUNTS: dict[str, dict[str, int]] = {
     "merging": {"empty": 0, "low": 2, "medium": 4, "high": 8},
     "overtaking": {"empty": 0, "low": 1, "medium": 2, "high": 3},
     # candidate harder settings for the paper-difficulty calibration (docs/results.md)
-    "merging_hard": {"empty": 0, "low": 3, "medium": 6, "high": 10},
+    "merging_hard": {"empty": 0, "low": 3, "medium": 6, "high": 9},
     "overtaking_hard": {"empty": 0, "low": 2, "medium": 3, "high": 5},
 }
 

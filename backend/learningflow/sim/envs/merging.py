@@ -106,15 +106,15 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
 
 
 class MergingHardEnv(MergingEnv):
-    """Merging made harder for the paper-difficulty calibration (docs/results.md): more traffic (3/6/10 vehicles)
+    """Merging made harder for the paper-difficulty calibration (docs/results.md): more traffic (3/6/9 vehicles)
     arriving from behind (100 m behind to 40 m ahead of the ego) in tight platoons, followers that brake at most
-    3 m/s^2 for a car that cuts in, the merge allowed only on the last 40 m of the merge lane, and 25 s to reach
+    3 m/s^2 for a car that cuts in, the merge allowed only on the last 40 m of the merge lane, and 26 s to reach
     the goal (the paper's "limited time and distance"), so waiting for a platoon to pass runs out of time. Same
     road, ego, reward and success as `merging`."""
 
     SCENARIO = "merging_hard"
     REWARD = "merging"
-    CONFIG_DEFAULTS = {**MergingEnv.CONFIG_DEFAULTS, "max_steps": 25}  # s at 1 Hz: ~14 m/s average from the start
+    CONFIG_DEFAULTS = {**MergingEnv.CONFIG_DEFAULTS, "max_steps": 26}  # s at 1 Hz: ~13.5 m/s mean over 350 m
     TRAFFIC_SPAN = (-100.0, 40.0)  # m, traffic closes in from behind as the ego reaches the merge section
     TRAFFIC_OVERRIDES = {"ACC_MAX": 3.0}  # m/s^2, followers cannot brake hard for a car that cuts in
     MIN_GAP = 15.0  # m, centre to centre: about two car lengths of gap
