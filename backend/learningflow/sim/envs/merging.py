@@ -106,10 +106,10 @@ class MergingEnv(LearningFlowEnv, MergeEnv):
 
 
 class MergingHardEnv(MergingEnv):
-    """Merging made harder for the paper-difficulty calibration (docs/results.md): more traffic (3/6/9 vehicles)
+    """Merging made harder for the paper-difficulty calibration (docs/results.md): more traffic (`VEHICLE_COUNTS`)
     arriving from behind (100 m behind to 40 m ahead of the ego) in tight platoons, followers that brake at most
-    3 m/s^2 for a car that cuts in, the merge allowed only on the last 40 m of the merge lane, and 26 s to reach
-    the goal (the paper's "limited time and distance"), so waiting for a platoon to pass runs out of time. Same
+    3 m/s^2 for a car that cuts in, the merge allowed only on the last metres of the merge lane, and little time to
+    reach the goal (the paper's "limited time and distance"), so waiting for a platoon to pass runs out of time. Same
     road, ego, reward and success as `merging`."""
 
     SCENARIO = "merging_hard"
