@@ -6,6 +6,7 @@ import pytest
 from learningflow.agents.curriculum_rules import (
     MASTERED_AT,
     PROGRESSION,
+    REHEARSAL_FLOOR,
     REHEARSAL_SHARE,
     TARGET_MIX,
     evidence,
@@ -45,7 +46,24 @@ def test_a_new_policy_starts_on_the_easiest_cell_and_rehearses_the_target_mix():
     plan = plan_curriculum(memory())
     assert (plan.verdict, plan.cell) == ("start", "empty/normal")
     assert plan.rehearsal.cells == tuple(TARGET_MIX) and plan.rehearsal.share == REHEARSAL_SHARE
+    assert plan.rehearsal.weights == ()  # nothing played yet: every cell has all to learn, a uniform rehearsal
     assert "start on the easiest cell" in plan.lines[0] and "Rehearsal: 50%" in plan.lines[-1]
+
+
+def test_the_rehearsal_is_weighted_by_what_is_left_to_learn_on_each_cell():
+    played = {"low/normal": (30, 10, 0), "empty/random": (40, 0, 0), "high/random": (5, 15, 0), "low/random": (6, 4, 0)}
+    m = memory(stage(0, "low/normal", played))
+    plan, ev = plan_curriculum(m), evidence(m.stages)
+    assert (plan.verdict, plan.cell) == ("hold", "low/normal")
+    weight = dict(zip(plan.rehearsal.cells, plan.rehearsal.weights, strict=True))
+    assert weight["empty/random"] == REHEARSAL_FLOOR  # mastered: only the floor, still replayed
+    assert weight["high/random"] == pytest.approx(1 - ev["high/random"].lower, abs=1e-3)
+    assert weight["medium/random"] == 1.0  # unplayed: the most there is to learn
+    assert weight["empty/random"] < weight["low/random"] < weight["high/random"] < weight["medium/random"]
+    assert plan.rehearsal.share == REHEARSAL_SHARE
+    share = dict(zip(plan.rehearsal.cells, plan.rehearsal.probabilities(), strict=True))
+    assert f"high/random {100 * share['high/random']:.0f}%" in plan.lines[-1]
+    assert "weighted by 1 - its success lower bound, at least 0.1, unplayed 1" in plan.lines[-1]
 
 
 def test_evidence_pools_every_cell_played_over_the_window():
@@ -133,6 +151,8 @@ def test_the_offline_team_proposes_the_plan_with_its_rehearsal_and_says_why():
     draft = plan_proposal(ctx, OfflineTeam())
     assert draft.cell == "low/normal" and draft.rehearsal["share"] == REHEARSAL_SHARE
     assert set(draft.rehearsal["cells"]) == {*TARGET_MIX, "empty/normal"}
+    weights = dict(zip(draft.rehearsal["cells"], draft.rehearsal["weights"], strict=True))
+    assert weights["empty/normal"] < weights["high/random"] == 1.0  # mastered vs unplayed
     assert "Advance to low/normal" in draft.curriculum_rationale
     assert "empty/normal is mastered" in draft.curriculum_analysis
 

@@ -27,6 +27,14 @@ def test_a_rehearsal_decodes_without_the_stage_cell_itself():
     assert (choice.rehearsal.cells, choice.rehearsal.share) == (("high/random",), 0.3)
     only_itself = '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["low/normal"], "share": 0.3}}'
     assert decode_curriculum(only_itself).rehearsal.share == 0.0
+    weighted = (
+        '{"cell": "low/normal", "rationale": "ok", '
+        '"rehearse": {"cells": ["low/normal", "high/random", "medium/random"], "share": 0.5, "weights": [1, 3, 1]}}'
+    )
+    assert decode_curriculum(weighted).rehearsal.weights == (3.0, 1.0)  # the stage cell's weight goes with it
+    mismatched = '{"cell": "low/normal", "rationale": "ok", "rehearse": {"cells": ["high/random"], "weights": [1, 2]}}'
+    with pytest.raises(DecodeError, match="rehearsal weights need one number per cell: 1 cells, 2 weights"):
+        decode_curriculum(mismatched)
 
 
 @pytest.mark.parametrize(

@@ -136,7 +136,11 @@ def test_the_agents_rehearsal_trains_beside_their_cell_and_is_shown(agent_stack)
     page = agent_stack.http.get(f"/proposals/{first['id']}").text
     assert 'id="proposal-rehearsal"' in page and "Rehearsal: 50% of the episodes not picked by eps" in page
     agent_stack.http.post(f"/api/proposals/{first['id']}/approve", json={"eps": 0.0}).raise_for_status()
-    _next_proposal(agent_stack, run_id, first["id"])
+    second = _next_proposal(agent_stack, run_id, first["id"])
+    # after a stage the rehearsal is weighted by what is left to learn, and the page shows each cell's part
+    shares = second["rehearsal"]["weights"]
+    assert len(shares) == len(second["rehearsal"]["cells"]) and len(set(shares)) > 1
+    assert "% of them)" in agent_stack.http.get(f"/proposals/{second['id']}").text
     episodes = agent_stack.http.get(f"/api/runs/{run_id}/episodes").raise_for_status().json()
     played = {e["cell"] for e in episodes if e["stage_index"] == 0}
     # eps 0: every episode is the agents' cell or one of their rehearsal cells, and both occur

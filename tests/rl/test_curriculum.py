@@ -7,7 +7,7 @@ import collections
 import gymnasium as gym
 import numpy as np
 import pytest
-from learningflow.rl.curriculum import EpsGreedyCurriculum, eps_at, target_mix
+from learningflow.rl.curriculum import EpsGreedyCurriculum, Rehearsal, eps_at, target_mix
 from learningflow.rl.settings import EpsSchedule
 from learningflow.sim.curriculum import CurriculumCell, all_cells
 from learningflow.sim.scenarios import make_env
@@ -72,8 +72,8 @@ def test_eps_out_of_range_is_refused():
 
 def test_rehearsal_replays_its_share_of_the_non_eps_episodes():
     approved = CurriculumCell(density="low", motion="normal")
-    rehearsed = [CurriculumCell(density="high", motion="random"), CurriculumCell(density="medium", motion="random")]
-    env = EpsGreedyCurriculum(CellEcho(), approved, 0.2, seed=7, rehearsal=rehearsed, rehearsal_share=0.3)
+    rehearsed = Rehearsal(cells=("high/random", "medium/random"), share=0.3)
+    env = EpsGreedyCurriculum(CellEcho(), approved, 0.2, seed=7, rehearsal=rehearsed)
     n = 10_000
     counts = collections.Counter()
     for _ in range(n):
@@ -86,21 +86,38 @@ def test_rehearsal_replays_its_share_of_the_non_eps_episodes():
     assert abs(counts["eps"] - n * 0.2) <= 4 * np.sqrt(n * 0.16)  # eps unchanged
 
 
+def test_rehearsal_weights_split_the_replayed_episodes_in_proportion():
+    approved = CurriculumCell(density="low", motion="normal")
+    rehearsed = Rehearsal(cells=("high/random", "medium/random", "empty/random"), share=0.5, weights=(3.0, 1.0, 0.5))
+    assert rehearsed.probabilities() == pytest.approx((3 / 4.5, 1 / 4.5, 0.5 / 4.5))
+    env = EpsGreedyCurriculum(CellEcho(), approved, 0.0, seed=3, rehearsal=rehearsed)
+    n = 12_000
+    counts = collections.Counter(env.reset()[1]["cell"] for _ in range(n))
+    replayed = n - counts["low/normal"]
+    assert abs(replayed - n / 2) <= 4 * np.sqrt(n / 4)  # the share is unchanged by the weights
+    for cell, p in zip(rehearsed.cells, rehearsed.probabilities(), strict=True):
+        assert abs(counts[cell] - replayed * p) <= 4 * np.sqrt(replayed * p * (1 - p)), cell
+
+
 def test_no_rehearsal_draws_exactly_as_plain_eps_greedy():
     """Runs without a rehearsal keep their cell sequence (and so their trajectories) bit for bit."""
     approved = CurriculumCell(density="low", motion="normal")
     plain = EpsGreedyCurriculum(CellEcho(), approved, 0.3, seed=11)
-    zero = EpsGreedyCurriculum(CellEcho(), approved, 0.3, seed=11, rehearsal=target_mix(), rehearsal_share=0.0)
+    zero = EpsGreedyCurriculum(CellEcho(), approved, 0.3, seed=11, rehearsal=Rehearsal(cells=("high/random",)))
     assert [plain.reset()[1]["cell"] for _ in range(500)] == [zero.reset()[1]["cell"] for _ in range(500)]
 
 
 def test_a_bad_rehearsal_is_refused_with_what_to_fix():
-    from learningflow.rl.curriculum import Rehearsal
-
-    with pytest.raises(ValueError, match=r"rehearsal share must be in \[0, 0.5\] with cells"):
-        EpsGreedyCurriculum(CellEcho(), CurriculumCell(), 0.1, seed=0, rehearsal=target_mix(), rehearsal_share=0.7)
+    with pytest.raises(ValueError, match="less than or equal to 0.5"):
+        Rehearsal(cells=("low/normal",), share=0.7)
+    with pytest.raises(ValueError, match="one number per cell: 2 cells, 1 weights"):
+        Rehearsal(cells=("low/normal", "high/random"), share=0.2, weights=(1.0,))
+    with pytest.raises(ValueError, match="weights must be positive numbers; got -1.0, nan"):
+        Rehearsal(cells=("low/normal", "high/random", "empty/random"), share=0.2, weights=(1.0, -1.0, float("nan")))
     with pytest.raises(ValueError, match="needs at least one cell"):
         Rehearsal(share=0.2)
     with pytest.raises(ValueError, match="repeated: low/normal"):
         Rehearsal(cells=("low/normal", "low/normal"), share=0.2)
     assert Rehearsal(cells=("low/normal",), share=0.2).without("low/normal") == Rehearsal()
+    weighted = Rehearsal(cells=("low/normal", "high/random"), share=0.2, weights=(0.5, 2.0))
+    assert weighted.without("low/normal") == Rehearsal(cells=("high/random",), share=0.2, weights=(2.0,))

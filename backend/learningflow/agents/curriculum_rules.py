@@ -13,7 +13,9 @@ Every rule is stated with its numbers in `CurriculumPlan.lines`, which the analy
 - move on after PLATEAU_STAGES stages on one cell that gained less than PLATEAU_GAIN success: more of the same
   cell is not helping, and the budget is better spent further along;
 - rehearse REHEARSAL_SHARE of the non-eps episodes on the target mix and the cells mastered most recently, so the
-  final task is seen from the start and what was learnt is not forgotten.
+  final task is seen from the start and what was learnt is not forgotten; each rehearsed cell is weighted by what
+  is left to learn on it (1 - its success lower bound on the window, at least REHEARSAL_FLOOR; unplayed: 1), so
+  the rehearsal goes where the target task is weakest and a cell that slips gets its weight back.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ PLATEAU_STAGES = 3  # stages held on one cell after which a plateau moves on
 PLATEAU_GAIN = 0.05  # success gain over those stages below which the cell has plateaued
 REHEARSAL_SHARE = 0.5  # share of the non-eps episodes replaying the rehearsal cells (the most Rehearsal allows)
 RECENT_MASTERED = 2  # mastered path cells rehearsed beside the target mix
+REHEARSAL_FLOOR = 0.1  # least weight of a rehearsed cell (a mastered cell is still replayed, against forgetting)
 
 # Easy-to-hard path: density first, each density first with normal drivers, then the random mix.
 PROGRESSION = [
@@ -132,16 +135,27 @@ def ever_mastered(stages: list[StageSummary]) -> list[str]:
     return [c for c in PROGRESSION if c in seen]
 
 
-def rehearsal_for(cell: str, mastered_path: list[str]) -> tuple[Rehearsal, str]:
+def rehearsal_weight(cell: str, ev: dict[str, CellEvidence]) -> float:
+    """What is left to learn on a cell: 1 - its success lower bound on the window (unplayed: 1), at least
+    REHEARSAL_FLOOR."""
+    return max(REHEARSAL_FLOOR, 1.0 - ev[cell].lower) if cell in ev else 1.0
+
+
+def rehearsal_for(cell: str, mastered_path: list[str], ev: dict[str, CellEvidence]) -> tuple[Rehearsal, str]:
     """The target mix and the RECENT_MASTERED path cells mastered (`ever_mastered`) last before `cell`, without
-    `cell`."""
+    `cell`, each weighted by `rehearsal_weight` on the evidence `ev`."""
     before = [c for c in mastered_path if position(c) < position(cell)][-RECENT_MASTERED:]
-    cells = list(dict.fromkeys([*TARGET_MIX, *before]))
-    rehearsal = Rehearsal(cells=tuple(cells), share=REHEARSAL_SHARE).without(cell)
+    cells = [c for c in dict.fromkeys([*TARGET_MIX, *before]) if c != cell]
+    weights = tuple(round(rehearsal_weight(c, ev), 3) for c in cells)
+    uniform = len(set(weights)) <= 1  # stored without weights: the draws of a uniform rehearsal
+    rehearsal = Rehearsal(cells=tuple(cells), share=REHEARSAL_SHARE, weights=() if uniform else weights)
+    shares = ", ".join(f"{c} {100 * p:.0f}%" for c, p in zip(rehearsal.cells, rehearsal.probabilities(), strict=True))
     words = (
-        f"Rehearsal: {100 * REHEARSAL_SHARE:.0f}% of the non-eps episodes on {', '.join(rehearsal.cells)} "
+        f"Rehearsal: {100 * REHEARSAL_SHARE:.0f}% of the non-eps episodes on {shares} "
         "(the target mix, so the final task is trained from the start"
-        + (", and the cells mastered most recently, so they are not forgotten)." if before else ").")
+        + (", and the cells mastered most recently, so they are not forgotten" if before else "")
+        + f"; each cell weighted by 1 - its success lower bound, at least {REHEARSAL_FLOOR:g}, unplayed 1, "
+        "so the rehearsal goes where the target task is weakest)."
     )
     return rehearsal, words
 
@@ -174,7 +188,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
     """The next stage's cell and rehearsal from the memory's last WINDOW stages (see the module docstring)."""
     stages = memory.stages
     if not stages:
-        rehearsal, words = rehearsal_for(PROGRESSION[0], [])
+        rehearsal, words = rehearsal_for(PROGRESSION[0], [], {})
         return CurriculumPlan(
             "start", PROGRESSION[0], rehearsal, ["No training yet: start on the easiest cell.", words]
         )
@@ -234,7 +248,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
             f"hold it{why}."
         )
-    rehearsal, words = rehearsal_for(cell, mastered_path)
+    rehearsal, words = rehearsal_for(cell, mastered_path, ev)
     return CurriculumPlan(verdict, cell, rehearsal, [*lines, words])
 
 

@@ -55,7 +55,9 @@ def decode_curriculum(text: str) -> CurriculumChoice:
         raise DecodeError(str(exc)) from None
     raw_rehearsal = data.get("rehearse", {})
     if not isinstance(raw_rehearsal, dict):
-        raise DecodeError('curriculum reply: "rehearse" must be an object {"cells": [...], "share": <0-0.5>}')
+        raise DecodeError(
+            'curriculum reply: "rehearse" must be an object {"cells": [...], "share": <0-0.5>, "weights": [...]}'
+        )
     try:
         rehearsal = Rehearsal.model_validate(raw_rehearsal)
     except ValidationError as exc:

@@ -13,6 +13,7 @@ from learningflow.agents.curriculum_rules import (
     PROGRESSION,
     CurriculumPlan,
     ever_mastered,
+    evidence,
     plan_curriculum,
     position,
     rehearsal_for,
@@ -210,7 +211,7 @@ class OfflineTeam:
         steering = latest_feedback(ctx.memory, ctx.stage_index)
         if steering.cell_request:
             cell = requested_cell(ctx.memory, steering.cell_request)
-            rehearsal, words = rehearsal_for(cell, ever_mastered(ctx.memory.stages))
+            rehearsal, words = rehearsal_for(cell, ever_mastered(ctx.memory.stages), evidence(ctx.memory.stages))
             quoted = f' ("{steering.note.comment.strip()}")' if steering.cell_source == "the comment" else ""
             asked = (
                 f"Reviewer {steering.note.reviewer} asked for {steering.cell_request} in {steering.cell_source}"

@@ -3,6 +3,7 @@ share of the other episodes may replay chosen cells (the target mix, cells maste
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import gymnasium as gym
@@ -21,13 +22,15 @@ def target_mix() -> list[CurriculumCell]:
 
 
 class Rehearsal(BaseModel):
-    """Cells replayed beside a stage's approved cell: each non-eps episode is one of `cells` (uniformly) with
-    probability `share`, else the approved cell. Empty: every non-eps episode plays the approved cell."""
+    """Cells replayed beside a stage's approved cell: each non-eps episode is one of `cells` with probability
+    `share` (in proportion to `weights`, uniformly without them), else the approved cell. Empty: every non-eps
+    episode plays the approved cell."""
 
     model_config = ConfigDict(extra="forbid", frozen=True)
 
     cells: tuple[str, ...] = ()
     share: float = Field(0.0, ge=0.0, le=MAX_REHEARSAL_SHARE)
+    weights: tuple[float, ...] = ()  # relative weight of each cell, in the order of `cells` (empty: uniform)
 
     @field_validator("cells")
     @classmethod
@@ -39,16 +42,37 @@ class Rehearsal(BaseModel):
             raise ValueError(f"rehearsal cells must be distinct; repeated: {', '.join(repeated)}")
         return cells
 
+    @field_validator("weights")
+    @classmethod
+    def _positive_weights(cls, weights: tuple[float, ...]) -> tuple[float, ...]:
+        bad = [w for w in weights if not (math.isfinite(w) and w > 0)]
+        if bad:
+            raise ValueError(f"rehearsal weights must be positive numbers; got {', '.join(map(str, bad))}")
+        return weights
+
     @model_validator(mode="after")
     def _share_needs_cells(self) -> Rehearsal:
         if self.share > 0 and not self.cells:
             raise ValueError("a rehearsal share needs at least one cell")
+        if self.weights and len(self.weights) != len(self.cells):
+            raise ValueError(
+                f"rehearsal weights need one number per cell: {len(self.cells)} cells, {len(self.weights)} weights"
+            )
         return self
+
+    def probabilities(self) -> tuple[float, ...]:
+        """Each cell's share of the rehearsed episodes, in the order of `cells`."""
+        weights = self.weights or (1.0,) * len(self.cells)
+        return tuple(w / sum(weights) for w in weights)
 
     def without(self, cell: str) -> Rehearsal:
         """The same rehearsal when `cell` is the approved one (a cell is never rehearsed beside itself)."""
-        cells = tuple(c for c in self.cells if c != cell)
-        return Rehearsal(cells=cells, share=self.share if cells else 0.0)
+        kept = [i for i, c in enumerate(self.cells) if c != cell]
+        return Rehearsal(
+            cells=tuple(self.cells[i] for i in kept),
+            share=self.share if kept else 0.0,
+            weights=tuple(self.weights[i] for i in kept) if self.weights else (),
+        )
 
 
 class EpsGreedyCurriculum(gym.Wrapper):
@@ -61,29 +85,29 @@ class EpsGreedyCurriculum(gym.Wrapper):
         eps: float,
         seed: int,
         pool: Sequence[CurriculumCell] | None = None,
-        rehearsal: Sequence[CurriculumCell] = (),
-        rehearsal_share: float = 0.0,
+        rehearsal: Rehearsal | None = None,
     ):
         super().__init__(env)
         if not 0.0 <= eps <= 1.0:
             raise ValueError(f"eps must be in [0, 1], got {eps}")
-        if not 0.0 <= rehearsal_share <= MAX_REHEARSAL_SHARE or (rehearsal_share > 0 and not rehearsal):
-            raise ValueError(f"rehearsal share must be in [0, {MAX_REHEARSAL_SHARE}] with cells, got {rehearsal_share}")
         self.cell = cell
         self.eps = eps
         self.rng = np.random.default_rng(seed)
         self.pool = list(pool) if pool else all_cells()
-        self.rehearsal = list(rehearsal)
-        self.rehearsal_share = rehearsal_share
+        self.rehearsal = rehearsal or Rehearsal()
+        self.rehearsed = [CurriculumCell.parse_key(k) for k in self.rehearsal.cells]
         self.eps_pick = False
 
     def _pick(self) -> CurriculumCell:
-        """The next episode's cell; without a rehearsal share the draws are exactly those of plain eq. 12."""
+        """The next episode's cell; without a rehearsal share the draws are exactly those of plain eq. 12, and
+        without weights those of a uniform rehearsal."""
         self.eps_pick = bool(self.rng.random() < self.eps)
         if self.eps_pick:
             return self.pool[int(self.rng.integers(len(self.pool)))]
-        if self.rehearsal_share > 0 and self.rng.random() < self.rehearsal_share:
-            return self.rehearsal[int(self.rng.integers(len(self.rehearsal)))]
+        if self.rehearsal.share > 0 and self.rng.random() < self.rehearsal.share:
+            if self.rehearsal.weights:
+                return self.rehearsed[int(self.rng.choice(len(self.rehearsed), p=self.rehearsal.probabilities()))]
+            return self.rehearsed[int(self.rng.integers(len(self.rehearsed)))]
         return self.cell
 
     def reset(self, *, seed=None, options=None):

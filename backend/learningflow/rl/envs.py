@@ -51,8 +51,7 @@ class EnvFactory:
     seed: int
     algorithm: str
     pool: tuple[str, ...] = ()
-    rehearsal: tuple[str, ...] = ()  # cells replayed beside `cell` (rl.curriculum.Rehearsal)
-    rehearsal_share: float = 0.0
+    rehearsal: Rehearsal = Rehearsal()  # cells replayed beside `cell`
     env_config: tuple[tuple[str, object], ...] = ()
     cpu: int | None = None  # pin the env process to this core (SubprocVecEnv with one env per core)
     isolate: bool = False  # restrict the env process (reward/isolation.py) once the env is built
@@ -89,8 +88,7 @@ class EnvFactory:
             self.eps,
             seed=self.seed,
             pool=pool,
-            rehearsal=[CurriculumCell.parse_key(k) for k in self.rehearsal],
-            rehearsal_share=self.rehearsal_share,
+            rehearsal=self.rehearsal,
         )
         wrapper = ACTION_WRAPPERS[self.algorithm]
         env = Monitor(ReportRewardErrors(wrapper(env) if wrapper else env))
@@ -167,8 +165,7 @@ def build_vec_env(
             seed + i,
             algorithm,
             tuple(pool),
-            rehearsal.cells,
-            rehearsal.share,
+            rehearsal,
             tuple((env_config or {}).items()),
             cpu=cpus[i] if pin else None,
             isolate=isolated,

@@ -85,7 +85,7 @@ class ProposalView(BaseModel):
     team_label: str
     curriculum_cell: str
     rehearsal: dict[str, Any] = Field(
-        default_factory=dict, description="cells replayed beside curriculum_cell and their share ({}: none)"
+        default_factory=dict, description="cells replayed beside curriculum_cell, their share and weights ({}: none)"
     )
     curriculum_analysis: str
     curriculum_rationale: str
