@@ -18,7 +18,8 @@ from learningflow.sim.scenarios import default_reward_code
 
 STAGES, EPISODES, SEED = 4, 75, 0
 # training success % per stage of this loop (merging, highway controller), measured when the rules were last changed
-RECORDED = [60.0, 90.7, 78.7, 94.7]  # cells: empty/normal, empty/normal, low/normal, low/normal (rehearsal share 0.5)
+# cells: empty/normal, empty/normal, low/normal, low/random (rehearsal share 0.5, weighted by what is left to learn)
+RECORDED = [60.0, 93.3, 84.0, 82.7]
 BAND = 15.0  # points either side: the machine's float order and library versions may shift a stage this much
 
 
