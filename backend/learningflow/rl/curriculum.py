@@ -96,6 +96,7 @@ class EpsGreedyCurriculum(gym.Wrapper):
         self.pool = list(pool) if pool else all_cells()
         self.rehearsal = rehearsal or Rehearsal()
         self.rehearsed = [CurriculumCell.parse_key(k) for k in self.rehearsal.cells]
+        self.rehearsed_p = self.rehearsal.probabilities() if self.rehearsal.weights else None  # once, not per episode
         self.eps_pick = False
 
     def _pick(self) -> CurriculumCell:
@@ -105,8 +106,8 @@ class EpsGreedyCurriculum(gym.Wrapper):
         if self.eps_pick:
             return self.pool[int(self.rng.integers(len(self.pool)))]
         if self.rehearsal.share > 0 and self.rng.random() < self.rehearsal.share:
-            if self.rehearsal.weights:
-                return self.rehearsed[int(self.rng.choice(len(self.rehearsed), p=self.rehearsal.probabilities()))]
+            if self.rehearsed_p is not None:
+                return self.rehearsed[int(self.rng.choice(len(self.rehearsed), p=self.rehearsed_p))]
             return self.rehearsed[int(self.rng.integers(len(self.rehearsed)))]
         return self.cell
 
