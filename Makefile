@@ -5,16 +5,23 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 BUNDLE := frontend/static/build/review.js
 
-.PHONY: run test lint assets system-deps clean help
+.PHONY: run test lint lock assets system-deps clean help
 
 help:
 	@echo "make run    - set up, then start the web server + a Celery worker with a demo run (embedded SQLite)"
 	@echo "make test   - set up, then run ruff and the whole test suite (browser tests included)"
+	@echo "make lock   - re-pin constraints.txt to the versions the venv holds (after changing dependencies)"
 
-$(STAMP): pyproject.toml
+# Every dependency at the exact version of constraints.txt: a fresh clone trains with the numerics it was measured with.
+$(STAMP): pyproject.toml constraints.txt
 	python3 -m venv $(VENV)
-	$(PY) -m pip install --quiet --disable-pip-version-check -e '.[test]'
+	$(PY) -m pip install --quiet --disable-pip-version-check -c constraints.txt -e '.[test]'
 	touch $@
+
+# Re-pin constraints.txt to what the venv holds now (after changing pyproject.toml's dependencies).
+lock: $(STAMP)
+	{ sed -n '1,2p' constraints.txt; $(PY) -m pip freeze --exclude-editable | grep -v -i -E '^(torch|pip|setuptools|wheel)=='; } > constraints.txt.new
+	mv constraints.txt.new constraints.txt
 
 $(BUNDLE): frontend/package.json frontend/package-lock.json frontend/build.mjs $(wildcard frontend/js/*.js)
 	cd frontend && npm ci --no-audit --no-fund --loglevel=error && npm run --silent build
