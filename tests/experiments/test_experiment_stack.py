@@ -118,6 +118,9 @@ def test_tiny_experiment_trains_evaluates_and_fills_the_table(sqlite_stack, seco
     md = stack.http.get(f"/experiments/{eid}/report.md")
     assert md.status_code == 200 and "## Table I" in md.text and "| Merging | LearningFlow | PPO | 2 |" in md.text
     assert "| 4 | Merging | LearningFlow | PPO | 2 |" in md.text  # the budget table (its one budget, the total)
+    (stack_used,) = detail["environments"]  # both workers run this venv on this machine: one numeric stack
+    assert stack_used["runs"] == sorted(r["id"] for r in detail["runs"]) and "numpy " in stack_used["label"]
+    assert f"| Trained with | {stack_used['label']} (every checkpoint) |" in md.text
     html = stack.http.get(f"/experiments/{eid}/report.html").text
     assert "Plotly" in html and 'id="table-one"' in html and "<script src=" not in html  # self-contained
     pdf = stack.http.get(f"/experiments/{eid}/report.pdf", timeout=120)

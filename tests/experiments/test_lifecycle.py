@@ -88,6 +88,44 @@ def test_each_budget_gets_the_best_of_its_last_checkpoints_on_the_validation_see
     assert final is not None and final[1]["chosen_stage"] in (1, 2)
 
 
+def test_each_checkpoint_keeps_its_numeric_stack_and_the_report_warns_when_runs_differ(data_dir):
+    """Every stage stores the package versions and CPU it trained with (in the file and its row); the report says
+    which stack trained the experiment, and names the runs of each when there are several."""
+    from learningflow.reports.experiment import experiment_data, to_markdown
+    from learningflow.rl.checkpoint import read_checkpoint
+    from learningflow.rl.provenance import describe, numerics_environment
+    from learningflow.store.models import Checkpoint
+
+    experiment = create_experiment(ExperimentCreate(**SPEC, eval_episodes=1), "tester", RecordingDispatcher())
+    with session_scope() as session:
+        empty = to_markdown(experiment_data(session, experiment.id))
+        rows = session.exec(select(Run).where(Run.experiment_id == experiment.id).order_by(Run.id)).all()
+    assert "| Trained with | no checkpoint yet |" in empty
+    local = LocalDispatcher()
+    for row in rows:
+        runs.plan(row.id, local)
+        local.drain()
+    here = numerics_environment()
+    with session_scope() as session:
+        stored = session.exec(select(Checkpoint).order_by(Checkpoint.run_id)).all()
+        assert [c.environment for c in stored] == [here, here]
+        assert read_checkpoint(stored[0].path).state.environment == here
+        one = to_markdown(experiment_data(session, experiment.id))
+        other = {**here, "packages": {**here["packages"], "numpy": "1.26.0"}}
+        stored[1].environment = other  # as if the second run had trained on a worker with another numpy
+        session.add(stored[1])
+    assert f"| Trained with | {describe(here)} (every checkpoint) |" in one
+    with session_scope() as session:
+        data = experiment_data(session, experiment.id)
+        two = to_markdown(data)
+    assert [(e["label"], e["runs"]) for e in data["environments"]] == [
+        (describe(here), [rows[0].id]),
+        (describe(other), [rows[1].id]),
+    ]
+    assert "2 numeric stacks, so runs trained under different ones do not reproduce each other bit for bit" in two
+    assert "numpy 1.26.0, scipy" in two and f"(runs {rows[1].id})" in two
+
+
 @pytest.mark.parametrize(
     ("change", "message"),
     [

@@ -4,6 +4,7 @@ and reward revisions of the agents' runs."""
 
 from __future__ import annotations
 
+import json
 from collections import defaultdict
 
 from sqlmodel import Session, col, func, select
@@ -11,9 +12,19 @@ from sqlmodel import Session, col, func, select
 from learningflow.experiments.aggregate import RunResult, episodes_to_target
 from learningflow.reward import code_hash
 from learningflow.rl.presets import get_preset
+from learningflow.rl.provenance import describe
 from learningflow.runs import TERMINAL_STATES
 from learningflow.store import rollup
-from learningflow.store.models import Episode, EpisodeRollup, Evaluation, Proposal, ProposalStatus, Run, RunState
+from learningflow.store.models import (
+    Checkpoint,
+    Episode,
+    EpisodeRollup,
+    Evaluation,
+    Proposal,
+    ProposalStatus,
+    Run,
+    RunState,
+)
 
 TARGET_MIX_MOTION = "random"  # the target task mix: every density, random motion (rl.curriculum.target_mix)
 LIVING = frozenset({RunState.planning, RunState.training, RunState.evaluating})
@@ -168,4 +179,27 @@ def curricula(session: Session, run_list: list[Run]) -> list[dict]:
     return [
         {"run_id": rid, "name": run.name, "scenario": run.scenario, "seed": run.seed, "stages": stages.get(rid, [])}
         for rid, run in agent_runs.items()
+    ]
+
+
+def environments(session: Session, run_list: list[Run]) -> list[dict]:
+    """Each numeric stack the runs' checkpoints were trained under (rl.provenance), with the runs that used it,
+    most checkpoints first; checkpoints written before it was kept form one group whose environment is None."""
+    rows = session.exec(
+        select(Checkpoint.run_id, Checkpoint.environment).where(col(Checkpoint.run_id).in_([r.id for r in run_list]))
+    ).all()
+    groups: dict[str, dict] = {}
+    for run_id, env in rows:
+        key = json.dumps(env, sort_keys=True)
+        group = groups.setdefault(key, {"environment": env, "runs": set(), "checkpoints": 0})
+        group["runs"].add(run_id)
+        group["checkpoints"] += 1
+    ordered = sorted(groups.values(), key=lambda g: (g["environment"] is None, -g["checkpoints"]))
+    return [
+        {
+            "label": describe(g["environment"]) if g["environment"] is not None else "not recorded",
+            "runs": sorted(g["runs"]),
+            "checkpoints": g["checkpoints"],
+        }
+        for g in ordered
     ]

@@ -68,6 +68,7 @@ def experiment_data(session: Session, experiment_id: int) -> dict:
         "budget_to_target": aggregate.budget_to_target(run_results, budgets),
         "curves": aggregate.learning_curves(run_results),
         "curricula": results.curricula(session, run_list),
+        "environments": results.environments(session, run_list),
         "success_target": aggregate.SUCCESS_TARGET,
     }
 

@@ -42,6 +42,7 @@ class TrainState:
     stages: int = 0
     eps: float = 0.0  # eps of the last stage
     settings: dict = field(default_factory=dict)  # AlgoSettings of the run
+    environment: dict = field(default_factory=dict)  # numeric stack of the stage that wrote it (rl.provenance)
     format: str = FORMAT
     version: int = VERSION
 

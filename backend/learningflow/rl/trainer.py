@@ -14,6 +14,7 @@ from learningflow.rl.algorithms import ALGO_CLASSES, build_model
 from learningflow.rl.checkpoint import CheckpointError, TrainState, load_model, read_checkpoint, save_checkpoint
 from learningflow.rl.curriculum import Rehearsal
 from learningflow.rl.envs import build_vec_env
+from learningflow.rl.provenance import numerics_environment
 from learningflow.rl.recording import EpisodeSink, StageCallback
 from learningflow.rl.settings import AlgoSettings
 from learningflow.rl.torch_setup import configure_torch
@@ -103,6 +104,7 @@ def train_stage(spec: StageSpec, sink: EpisodeSink) -> StageResult:
                 "timesteps": int(model.num_timesteps),
                 "stages": base.stages + 1,
                 "eps": spec.eps,
+                "environment": numerics_environment(),
             }
         )
         sha = save_checkpoint(model, state, spec.checkpoint_out)

@@ -80,6 +80,7 @@ def run_stage(run_id: int, stage_index: int, dispatcher: Dispatcher) -> None:
                 sha256=result.sha256,
                 episodes=run.episodes_done + result.episodes,
                 timesteps=result.timesteps,
+                environment=result.state.environment if result.state else None,
             )
         )
         stage.state, stage.episodes, stage.finished_at = StageState.done, result.episodes, utcnow()

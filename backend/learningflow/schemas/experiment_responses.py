@@ -59,6 +59,10 @@ class ExperimentDetail(BaseModel):
     )
     curves: list[dict[str, Any]]
     curricula: list[dict[str, Any]]
+    environments: list[dict[str, Any]] = Field(
+        description="each numeric stack (package versions, CPU) the runs' checkpoints were trained under, with its "
+        "runs; more than one: those runs do not reproduce each other bit for bit"
+    )
     success_target: float = Field(description="% success on the target mix that counts for sample efficiency")
 
 

@@ -259,6 +259,8 @@ class Checkpoint(SQLModel, table=True):
     timesteps: int
     # success on the validation seeds (rl.selection): {seed, episodes, success, cells}; None: not validated
     validation: dict | None = Field(default=None, sa_column=Column(JSON, nullable=True))
+    # numeric stack that trained it (rl.provenance): package versions, CPU; None: written before it was kept
+    environment: dict | None = Field(default=None, sa_column=Column(JSON, nullable=True))
     created_at: datetime = Field(default_factory=utcnow)
 
 
