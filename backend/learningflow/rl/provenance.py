@@ -7,6 +7,8 @@ and warns when its runs were trained under more than one.
 
 from __future__ import annotations
 
+import copy
+import hashlib
 import platform
 from functools import lru_cache
 from importlib import metadata
@@ -25,17 +27,24 @@ NUMERIC_PACKAGES = (
 )
 
 
-def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> str:
-    """The CPU's model name (Linux: /proc/cpuinfo), else what the platform says, else the machine type."""
+def cpu_model(cpuinfo: str = "/proc/cpuinfo") -> tuple[str, str]:
+    """The CPU's model name and a short digest of its instruction-set flags (Linux: /proc/cpuinfo; two CPUs of
+    one name may differ in them, e.g. AVX-512); elsewhere what the platform says and no digest."""
+    name, flags = "", ""
     try:
         with open(cpuinfo, encoding="utf-8") as fh:
             for line in fh:
                 key, _, value = line.partition(":")
-                if key.strip() == "model name" and value.strip():
-                    return value.strip()
+                key, value = key.strip(), value.strip()
+                if key == "model name" and not name:
+                    name = value
+                elif key in ("flags", "Features") and not flags:
+                    flags = hashlib.sha256(" ".join(sorted(value.split())).encode()).hexdigest()[:8]
+                if name and flags:
+                    break
     except OSError:
         pass
-    return platform.processor() or platform.machine() or "unknown"
+    return name or platform.processor() or platform.machine() or "unknown", flags
 
 
 def _version(package: str) -> str:
@@ -46,20 +55,28 @@ def _version(package: str) -> str:
 
 
 @lru_cache(maxsize=1)
-def numerics_environment() -> dict:
-    """This process's numeric stack as plain JSON types: package versions, CPU, machine type and Python."""
+def _environment() -> dict:
+    cpu, flags = cpu_model()
     return {
         "packages": {name: _version(name) for name in NUMERIC_PACKAGES},
-        "cpu": cpu_model(),
+        "cpu": cpu,
+        "cpu_flags": flags,
         "machine": platform.machine(),
         "python": platform.python_version(),
     }
 
 
+def numerics_environment() -> dict:
+    """This process's numeric stack as plain JSON types: package versions, CPU (name, flags digest), machine type
+    and Python (read once per process; a copy each call)."""
+    return copy.deepcopy(_environment())
+
+
 def describe(environment: dict) -> str:
-    """One line for reports: 'torch 2.13.0, numpy 2.4.6, ... on AMD EPYC (x86_64), Python 3.11.7'."""
+    """One line for reports: 'torch 2.13.0, numpy 2.4.6, ... on AMD EPYC (x86_64, flags 1a2b3c4d), Python 3.11.7'."""
     packages = ", ".join(f"{name} {version}" for name, version in environment.get("packages", {}).items())
+    flags = f", flags {environment['cpu_flags']}" if environment.get("cpu_flags") else ""
     return (
-        f"{packages} on {environment.get('cpu', 'an unknown CPU')} ({environment.get('machine', '?')}), "
+        f"{packages} on {environment.get('cpu', 'an unknown CPU')} ({environment.get('machine', '?')}{flags}), "
         f"Python {environment.get('python', '?')}"
     )
