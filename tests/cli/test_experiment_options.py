@@ -23,3 +23,16 @@ def test_left_out_options_take_the_experiment_defaults():
 def test_a_bad_budget_list_says_what_to_write():
     with pytest.raises(typer.BadParameter, match="give e.g. 500,1000,2000"):
         spec_from_options({"budgets": "500,lots"})
+
+
+def test_the_environment_processes_of_every_run_are_fixed_in_the_spec(monkeypatch):
+    """Given: as asked. Left out: this machine's cores when the spec is made (LEARNINGFLOW_N_ENVS overrides), so
+    every run of the grid, on whichever worker, trains with the same number; `--local N` divides the cores."""
+    from learningflow.cli.experiment import local_n_envs
+
+    assert ExperimentCreate(**spec_from_options({"seeds": "2", "n_envs": 3})).n_envs == 3
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "4")
+    assert ExperimentCreate(**spec_from_options({"seeds": "2"})).n_envs == 4
+    assert local_n_envs(2) == 2 and local_n_envs(3) == 1 and local_n_envs(8) == 1  # at least one each
+    with pytest.raises(ValueError, match="greater than or equal to 1"):
+        ExperimentCreate(n_envs=0)

@@ -159,3 +159,27 @@ def test_a_run_whose_validation_seeds_overlap_its_training_seeds_is_refused():
     with pytest.raises(ValidationError, match="selection.seed: the validation seeds .* overlap this run's training"):
         RunCreate(seed=10, total_episodes=200, stage_episodes=100, selection={"last": 2, "seed": 500})
     assert RunCreate(selection={"last": 2}).selection.seed > 2**31  # the default lies far above every training seed
+
+
+def test_a_run_trains_every_stage_with_the_environment_processes_it_was_created_with(data_dir, monkeypatch):
+    """The number is part of the learner (PPO's rollout is n_steps x n_envs): a worker with another default does
+    not change it, and an experiment's runs all get the spec's."""
+    import io
+
+    from learningflow.rl.checkpoint import read_checkpoint
+    from learningflow.store.models import Checkpoint
+    from stable_baselines3 import PPO
+
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "1")  # the machine that creates the experiment
+    experiment = create_experiment(ExperimentCreate(**SPEC, eval_episodes=1), "tester", RecordingDispatcher())
+    assert experiment.spec["n_envs"] == 1
+    with session_scope() as session:
+        rows = session.exec(select(Run).where(Run.experiment_id == experiment.id).order_by(Run.id)).all()
+    assert [r.n_envs for r in rows] == [1, 1]
+    monkeypatch.setenv("LEARNINGFLOW_N_ENVS", "2")  # a worker with two cores to spare trains it
+    local = LocalDispatcher()
+    runs.plan(rows[0].id, local)
+    local.drain()
+    with session_scope() as session:
+        (stored,) = session.exec(select(Checkpoint).where(Checkpoint.run_id == rows[0].id)).all()
+    assert PPO.load(io.BytesIO(read_checkpoint(stored.path).model), device="cpu").n_envs == 1

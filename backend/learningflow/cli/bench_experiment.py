@@ -3,7 +3,7 @@ building the table.
 
 - `experiment_runs_per_hour_1worker` / `_2workers`: the same tiny grid (vanilla, merging, `RUNS` seeds,
   `EPISODES` episodes, evaluated with `EVAL_EPISODES` per cell) trained and evaluated to the end by one worker
-  process and then by two, each process with one environment (LEARNINGFLOW_N_ENVS=1), in a throw-away
+  process and then by two, each run with one environment process (`n_envs=1`), in a throw-away
   embedded data dir (SQLite, filesystem broker); `experiment_scaling_2v1` is their ratio, inside one invocation.
 - `aggregate_ms_1000_runs`: building Table I, the paired differences and the learning curves of 1,000 finished
   synthetic runs (5 methods x 2 scenarios x 100 seeds, 15 curve points each), best of 5, in memory.
@@ -48,8 +48,9 @@ def _grid_wall_s(workers: int, data_dir: Path) -> float:
             total_episodes=EPISODES,
             stage_episodes=STAGE_EPISODES,
             eval_episodes=EVAL_EPISODES,
+            n_envs=1,
         )
-        procs = cli_experiment.workers(workers, n_envs=1)
+        procs = cli_experiment.workers(workers)
         try:
             time.sleep(5)  # the workers import torch and connect before the clock starts
             start = time.monotonic()

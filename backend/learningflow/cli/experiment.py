@@ -19,6 +19,7 @@ from learningflow.cli.experiment_view import (
     EvalSeedOpt,
     MethodsOpt,
     NameOpt,
+    NEnvsOpt,
     PresetOpt,
     ReviewOpt,
     RewardOpt,
@@ -38,13 +39,20 @@ app = typer.Typer(
 console = consoles.console()
 
 
-def workers(count: int, n_envs: int | None = None) -> list[subprocess.Popen]:
-    """`count` Celery worker processes on this machine's broker; they share its cores: each run trains with
-    `n_envs` environment processes (default: the cores divided among the workers)."""
-    from learningflow.cli.embedded import worker_command
+def local_n_envs(count: int) -> int:
+    """Environment processes per run when `count` local workers share this machine's cores."""
     from learningflow.rl.envs import default_n_envs
 
-    env = {**os.environ, "LEARNINGFLOW_N_ENVS": str(n_envs or max(1, default_n_envs() // count))}
+    return max(1, default_n_envs() // count)
+
+
+def workers(count: int, n_envs: int | None = None) -> list[subprocess.Popen]:
+    """`count` Celery worker processes on this machine's broker; they share its cores. A run trains with the
+    environment processes it was created with; `n_envs` (default: the cores divided among the workers) is only
+    the workers' default for runs stored before runs kept theirs."""
+    from learningflow.cli.embedded import worker_command
+
+    env = {**os.environ, "LEARNINGFLOW_N_ENVS": str(n_envs or local_n_envs(count))}
     logs = Path(os.environ.get("LEARNINGFLOW_DATA_DIR", ".var")) / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     return [
@@ -84,6 +92,7 @@ def start(
     name: NameOpt = None,
     budgets: BudgetsOpt = None,
     select_last: SelectLastOpt = None,
+    n_envs: NEnvsOpt = None,
     local: Annotated[
         int,
         typer.Option(
@@ -94,6 +103,8 @@ def start(
 ) -> None:
     """Create an experiment (one ordinary, auto-approved run per grid point), queue its runs, follow them."""
     body = spec_from_options(locals())
+    if local and n_envs is None:  # the local workers share this machine's cores
+        body["n_envs"] = local_n_envs(local)
     from pydantic import ValidationError
 
     from learningflow.cli.embedded import migrate

@@ -50,6 +50,15 @@ SelectLastOpt = Annotated[
     ),
 ]
 
+NEnvsOpt = Annotated[
+    int | None,
+    typer.Option(
+        help="Environment processes every run trains with, fixed for its stages (PPO's rollout is n_steps x n_envs, "
+        "so runs reproduce only with the same number; default: the cores divided among --local workers, else the "
+        "cores of the machine that creates the runs)."
+    ),
+]
+
 SETTLED = ("done", "stopped")  # the progress bar stops following here, or at a WAITING state seen twice in a row
 WAITING = ("paused", "awaiting review")
 
@@ -73,7 +82,7 @@ def _names(text: str | None) -> list[str] | None:
 
 
 GRID_OPTIONS = ("preset", "seeds", "episodes", "stage_episodes", "reward_interval", "scenarios", "methods")
-GRID_OPTIONS += ("algorithms", "eval_episodes", "eval_seed", "review", "name", "budgets", "select_last")
+GRID_OPTIONS += ("algorithms", "eval_episodes", "eval_seed", "review", "name", "budgets", "select_last", "n_envs")
 
 
 def spec_from_options(options: dict) -> dict:

@@ -16,6 +16,7 @@ from learningflow.cli.experiment_view import (
     EvalSeedOpt,
     MethodsOpt,
     NameOpt,
+    NEnvsOpt,
     PresetOpt,
     ReviewOpt,
     RewardOpt,
@@ -52,6 +53,7 @@ def experiment_start(
     name: NameOpt = None,
     budgets: BudgetsOpt = None,
     select_last: SelectLastOpt = None,
+    n_envs: NEnvsOpt = None,
     follow: Annotated[bool, typer.Option(help="Show a progress bar until it is done (Ctrl-C detaches).")] = True,
 ) -> None:
     """Start an experiment (POST /api/experiments) and print its id; the server's workers train its runs."""

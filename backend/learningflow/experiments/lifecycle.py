@@ -36,6 +36,7 @@ def grid(spec: ExperimentCreate, name: str) -> list[RunCreate]:
             selection=spec.selection,
             reward_candidates=spec.reward_candidates,
             rank_episodes=spec.rank_episodes,
+            n_envs=spec.n_envs,
             approval_mode=ApprovalMode.manual if spec.review == "manual" and get_preset(method).agents else "auto",
         )
         for scenario in spec.scenarios

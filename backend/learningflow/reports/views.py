@@ -31,6 +31,7 @@ def run_view(run: Run) -> dict:
         "active_cell": run.active_cell,
         "timesteps_done": run.timesteps_done,
         "seed": run.seed,
+        "n_envs": run.n_envs,
         "tags": list(run.tags or []),
         "notes": run.notes,
         "archived": run.archived,

@@ -52,6 +52,7 @@ def new_run(session: Session, data: RunCreate, experiment_id: int | None = None)
         reward_interval=data.reward_interval,
         eps_schedule=data.eps_schedule.model_dump(),
         selection=data.selection.model_dump(),
+        n_envs=data.n_envs,
         active_reward_code=default_reward_code(data.scenario),
         experiment_id=experiment_id,
     )

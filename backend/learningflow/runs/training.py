@@ -123,6 +123,7 @@ def _start(session: Session, run: Run, stage: Stage) -> StageSpec:
         first_episode=run.episodes_done,
         seed=schedule.stage_seed(run.seed, stage.index),
         checkpoint_out=checkpoint_path(run.id, stage.index),
+        n_envs=run.n_envs,
         **fields,
     )
 

@@ -6,6 +6,7 @@ from typing import Annotated, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, StringConstraints, ValidationInfo, field_validator, model_validator
 
+from learningflow.rl.envs import MAX_N_ENVS, default_n_envs
 from learningflow.rl.evaluation import CELL_SEED_STRIDE, EVAL_SEED_BASE, seed_ranges
 from learningflow.rl.presets import GRID_PRESETS, METHODS
 from learningflow.rl.schedule import REWARD_INTERVAL, SEED_STRIDE, STAGE_EPISODES, TOTAL_EPISODES, RunSchedule
@@ -54,6 +55,13 @@ class RequestBody(BaseModel):
         return _valid_text(value)
 
 
+N_ENVS_HELP = (
+    "environment processes every stage of a run trains with, fixed when the run is created: PPO's rollout is "
+    "n_steps x n_envs and env i plays seed + i, so the number is part of the learner and every stage, on any worker, "
+    "trains alike; default: the cores of the process creating the run (LEARNINGFLOW_N_ENVS overrides)"
+)
+
+
 class RunCreate(RequestBody):
     """A new run: scenario, budget, stage length and approval mode."""
 
@@ -82,6 +90,7 @@ class RunCreate(RequestBody):
         default_factory=Selection,
         description="the run's final policy: the best of its last `last` checkpoints on validation seeds (1: latest)",
     )
+    n_envs: int = Field(default_factory=default_n_envs, ge=1, le=MAX_N_ENVS, description=N_ENVS_HELP)
 
     @field_validator("scenario")
     @classmethod
@@ -271,6 +280,7 @@ class ExperimentCreate(RequestBody):
     rank_episodes: int = Field(
         default=EXPERIMENT_RANK_EPISODES, ge=1, le=1000, description="short evaluation per candidate"
     )
+    n_envs: int = Field(default_factory=default_n_envs, ge=1, le=MAX_N_ENVS, description=N_ENVS_HELP)
 
     @field_validator("seeds")
     @classmethod

@@ -61,6 +61,10 @@ class RunView(BaseModel):
     active_cell: str
     timesteps_done: int
     seed: int
+    n_envs: int | None = Field(
+        description="environment processes every stage trains with (None: stored before "
+        "runs kept it, the worker's cores)"
+    )
     tags: list[str] = Field(description="a person's labels")
     notes: str
     archived: bool = Field(description="hidden from the runs list unless asked for (archived=true)")
