@@ -17,7 +17,7 @@ from learningflow.rl.isolated_vec_env import IsolatedSubprocVecEnv
 from learningflow.rl.reward_errors import RaiseRewardErrors, ReportRewardErrors
 from learningflow.sim.curriculum import CurriculumCell
 
-MAX_N_ENVS = 64  # environment processes one stage may train with
+MAX_N_ENVS = 32  # environment processes one stage may train with (each a process of its own)
 ENV_MEMORY_MB = 1024  # address space an isolated env process may add to what it maps after start-up
 
 
