@@ -6,7 +6,9 @@ import multiprocessing
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Annotated
 
+from pydantic import Field
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
@@ -18,6 +20,17 @@ from learningflow.rl.reward_errors import RaiseRewardErrors, ReportRewardErrors
 from learningflow.sim.curriculum import CurriculumCell
 
 MAX_N_ENVS = 32  # environment processes one stage may train with (each a process of its own)
+# A run's environment processes, fixed when it is created: PPO's rollout is n_steps x n_envs and env i plays
+# seed + i, so the number is part of the learner and every stage, on any worker, must train with the same one.
+NEnvs = Annotated[
+    int,
+    Field(
+        ge=1,
+        le=MAX_N_ENVS,
+        description="environment processes every stage of the run trains with, fixed when it is created (PPO's "
+        "rollout is n_steps x n_envs); default: the cores of the process creating it (LEARNINGFLOW_N_ENVS overrides)",
+    ),
+]
 ENV_MEMORY_MB = 1024  # address space an isolated env process may add to what it maps after start-up
 
 

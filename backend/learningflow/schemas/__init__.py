@@ -1,9 +1,10 @@
 """API payloads shared by the HTTP routes and the CLI: request bodies (typed, unknown keys rejected) in
-`schemas.requests`, response bodies (what the JSON routes return, for the OpenAPI schema) in `schemas.responses`.
+`schemas.requests` (experiments: `schemas.experiment_requests`, the review: `schemas.review_requests`), response bodies (what the JSON routes return, for the OpenAPI schema) in `schemas.responses`.
 
 Below the runs, reports and api packages: it imports only rl, sim and the store's models."""
 
-from learningflow.schemas import requests, review_requests
+from learningflow.schemas import experiment_requests, requests, review_requests
+from learningflow.schemas.experiment_requests import ExperimentAction, ExperimentCreate
 from learningflow.schemas.experiment_responses import (
     ExperimentControlResult,
     ExperimentDetail,
@@ -15,8 +16,6 @@ from learningflow.schemas.requests import (
     PASSWORD_MIN_LENGTH,
     CodeCheck,
     EvaluationRequest,
-    ExperimentAction,
-    ExperimentCreate,
     PasswordChange,
     ReplayCreate,
     RunAction,
@@ -65,7 +64,7 @@ from learningflow.schemas.responses import (
 )
 from learningflow.schemas.review_requests import Approve, Feedback, PreferenceCreate, Reject, Replan
 
-REQUEST_MODELS = requests.REQUEST_MODELS + review_requests.REQUEST_MODELS
+REQUEST_MODELS = requests.REQUEST_MODELS + experiment_requests.REQUEST_MODELS + review_requests.REQUEST_MODELS
 PARTS = requests.PARTS + review_requests.PARTS  # request models that are no route's body
 
 __all__ = [

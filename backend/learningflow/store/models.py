@@ -106,7 +106,7 @@ class Run(SQLModel, table=True):
     eps_schedule: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False))  # rl.settings.EpsSchedule
     # how the run's final policy is chosen (rl.selection.Selection as JSON; {}: its latest checkpoint)
     selection: dict = Field(default_factory=dict, sa_column=Column(JSON, nullable=False, default=dict))
-    # environment processes of every stage (schemas.requests.N_ENVS_HELP); None: stored before, the worker's cores
+    # environment processes of every stage (rl.envs.NEnvs); None: stored before, the worker's cores
     n_envs: int | None = None
     created_at: datetime = Field(default_factory=utcnow)
     updated_at: datetime = Field(default_factory=utcnow)
