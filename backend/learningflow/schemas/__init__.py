@@ -1,5 +1,6 @@
 """API payloads shared by the HTTP routes and the CLI: request bodies (typed, unknown keys rejected) in
-`schemas.requests` (experiments: `schemas.experiment_requests`, the review: `schemas.review_requests`), response bodies (what the JSON routes return, for the OpenAPI schema) in `schemas.responses`.
+`schemas.requests`, `schemas.experiment_requests` and `schemas.review_requests`, response bodies (what the JSON
+routes return, for the OpenAPI schema) in `schemas.responses` and `schemas.experiment_responses`.
 
 Below the runs, reports and api packages: it imports only rl, sim and the store's models."""
 
