@@ -46,13 +46,13 @@ def local_n_envs(count: int) -> int:
     return max(1, default_n_envs() // count)
 
 
-def workers(count: int, n_envs: int | None = None) -> list[subprocess.Popen]:
+def workers(count: int) -> list[subprocess.Popen]:
     """`count` Celery worker processes on this machine's broker; they share its cores. A run trains with the
-    environment processes it was created with; `n_envs` (default: the cores divided among the workers) is only
-    the workers' default for runs stored before runs kept theirs."""
+    environment processes it was created with; the workers' own default (the cores divided among them) applies only
+    to runs stored before runs kept theirs."""
     from learningflow.cli.embedded import worker_command
 
-    env = {**os.environ, "LEARNINGFLOW_N_ENVS": str(n_envs or local_n_envs(count))}
+    env = {**os.environ, "LEARNINGFLOW_N_ENVS": str(local_n_envs(count))}
     logs = Path(os.environ.get("LEARNINGFLOW_DATA_DIR", ".var")) / "logs"
     logs.mkdir(parents=True, exist_ok=True)
     return [
