@@ -200,6 +200,8 @@ def test_remote_cli_starts_follows_shows_and_exports_an_experiment(sqlite_stack,
     assert detail["experiment"]["status"] == "done" and detail["runs"][0]["seed"] == 5
     shown = CliRunner().invoke(app, ["remote", "experiment", "show", str(eid)], env=env)
     assert shown.exit_code == 0 and f"experiment {eid}" in shown.stdout and "Vanilla" in shown.stdout
+    (stack_used,) = detail["environments"]
+    assert f"trained with {stack_used['label']} (every checkpoint)" in " ".join(shown.stdout.split())
     target = tmp_path / "exp.md"
     written = CliRunner().invoke(app, ["remote", "experiment", "report", str(eid), "--output", str(target)], env=env)
     assert written.exit_code == 0 and "## Table I" in target.read_text()
