@@ -13,6 +13,7 @@ from markupsafe import Markup
 
 from learningflow.auth import policy, service
 from learningflow.auth.service import Principal
+from learningflow.rl.curriculum import Rehearsal
 from learningflow.settings import get_settings
 from learningflow.store.models import Role
 
@@ -38,6 +39,16 @@ def has_role(user: Principal | None, role: str) -> bool:
 
 
 templates.env.globals["has_role"] = has_role
+
+
+def rehearsal_shares(rehearsal: dict) -> list[tuple[str, float | None]]:
+    """Each rehearsed cell of a stored rehearsal with its part of the rehearsed episodes (None for every cell when
+    they are drawn uniformly), as `Rehearsal.probabilities` draws them."""
+    r = Rehearsal.model_validate(rehearsal)
+    return list(zip(r.cells, r.probabilities() if r.weights else (None,) * len(r.cells), strict=True))
+
+
+templates.env.filters["rehearsal_shares"] = rehearsal_shares
 
 
 @lru_cache(maxsize=256)
