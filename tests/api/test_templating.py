@@ -16,4 +16,3 @@ def test_uniform_rehearsal_has_no_parts_to_show():
         ("low/random", None),
         ("high/random", None),
     ]
-
