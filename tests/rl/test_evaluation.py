@@ -92,3 +92,34 @@ def test_cli_bad_checkpoint_and_unknown_run(data_dir, tmp_path, checkpoint):
     assert corrupt.exit_code == 2 and "cannot be read" in corrupt.output
     no_run = CliRunner().invoke(app, ["eval", str(checkpoint), "-n", "1", "--run-id", "999"])
     assert no_run.exit_code == 2 and "run 999 does not exist" in no_run.output
+
+
+@pytest.mark.parametrize(
+    ("action", "outcome"),
+    [("3,0,1", "timeout"), ("3,2,1", "success")],  # standing still never arrives; half the limit in lane arrives
+)
+def test_cli_evaluates_a_constant_action_on_the_same_seeds(action, outcome):
+    from learningflow.cli.main import app
+
+    args = ["eval", "--constant-action", action, "-n", "2", "-s", "overtaking", "-d", "empty"]
+    result = CliRunner().invoke(app, [*args, "--controller", "highway", "--processes", "1", "--json"])
+    assert result.exit_code == 0, result.output
+    payload = json.loads(result.output.strip().splitlines()[-1])
+    assert payload["algorithm"] == f"constant {action}" and f"CONSTANT {action} policy" in result.output
+    (cell,) = payload["cells"]
+    assert cell[outcome] == cell["episodes"] == 2
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--constant-action", "3,2"], "three integers like 3,2,0 (waypoint 0-4, speed 0-4 (0, 25, 50, 75, 100 %"),
+        (["--constant-action", "3,5,0"], "out of range"),
+        (["--constant-action", "3,2,0", "--run-id", "1"], "not both"),
+    ],
+)
+def test_cli_refuses_a_bad_constant_action_before_any_work(args, words):
+    from learningflow.cli.main import app
+
+    result = CliRunner().invoke(app, ["eval", *args, "-n", "1"])
+    assert result.exit_code == 2 and words in " ".join(result.output.replace("│", " ").split())

@@ -69,6 +69,22 @@ def _run_scenario(run_id: int) -> str:
         return session.get(Run, run_id).scenario
 
 
+def _constant(text: str, checkpoint: Path | None, run_id: int | None) -> str:
+    """The job name of a constant action (rl.evaluation.CONSTANT), checked before any work."""
+    from learningflow.rl.evaluation import CONSTANT
+    from learningflow.rl.reference_policy import ConstantPolicy
+
+    if checkpoint is not None or run_id is not None:
+        raise typer.BadParameter(
+            "evaluate a constant action or a checkpoint / run, not both", param_hint="--constant-action"
+        )
+    try:
+        ConstantPolicy.parse(text)
+    except ValueError as exc:
+        raise typer.BadParameter(str(exc), param_hint="--constant-action") from None
+    return CONSTANT + text
+
+
 def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:
     """Keep the matrix with its run (table `evaluation`); returns its id."""
     from learningflow.store.db import session_scope
@@ -107,11 +123,21 @@ def evaluate(
     processes: Annotated[int, typer.Option(min=0, help="Cells evaluated in parallel processes (0: one per cell).")] = 0,
     run_id: Annotated[int | None, typer.Option(help="Store the matrix with this run (table `evaluation`).")] = None,
     controller: Annotated[str, typer.Option(help=_CONTROLLER_HELP)] = "mpc",
+    constant_action: Annotated[
+        str | None,
+        typer.Option(
+            help="Evaluate a constant action instead of a checkpoint, three indices W,S,L (waypoint, speed fraction, "
+            "lane change; e.g. 3,2,0: the fourth waypoint at half the limit, lane change left): the open-loop floor "
+            "a learned policy must beat on the same seeds."
+        ),
+    ] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print the matrix as JSON on the last line.")] = False,
 ) -> None:
     """Run the S/C/TO matrix: each scenario x density, motion mode random, deterministic policy, fixed seeds."""
     if controller not in ("mpc", "highway"):
         raise typer.BadParameter("use mpc or highway", param_hint="--controller")
+    if constant_action is not None:
+        checkpoint = _constant(constant_action, checkpoint, run_id)
     for given, valid, flag in ((scenario, SCENARIOS, "--scenario"), (density, DENSITIES, "--density")):
         unknown = [v for v in given or [] if v not in valid]
         if unknown:

@@ -16,11 +16,13 @@ from pathlib import Path
 from learningflow.rl.actions import ACTION_WRAPPERS
 from learningflow.rl.checkpoint import read_checkpoint
 from learningflow.rl.envs import preload_forkserver
+from learningflow.rl.reference_policy import ConstantPolicy
 from learningflow.sim.curriculum import DENSITIES, CurriculumCell
 from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
 
 EVAL_SEED_BASE = 3_000_000_000
+CONSTANT = "constant:"  # a job's checkpoint naming a constant action instead of a file
 CELL_SEED_STRIDE = 100_000  # seeds between the first episodes of two cells (so at most this many episodes per cell)
 
 
@@ -74,20 +76,29 @@ def seed_ranges(scenarios: list[str], episodes: int, base: int = EVAL_SEED_BASE)
     ]
 
 
+def _policy(checkpoint: str):
+    """The policy a job names and the action wrapper its algorithm needs: a checkpoint file, or a constant action
+    ('constant:3,2,0', `ConstantPolicy`, in the environment's own action space)."""
+    if checkpoint.startswith(CONSTANT):
+        return ConstantPolicy.parse(checkpoint.removeprefix(CONSTANT)), None
+    from learningflow.rl.algorithms import ALGO_CLASSES
+
+    ckpt = read_checkpoint(Path(checkpoint))
+    model = ALGO_CLASSES[ckpt.state.algorithm].load(io.BytesIO(ckpt.model), device="cpu")
+    return model, ACTION_WRAPPERS[ckpt.state.algorithm]
+
+
 def evaluate_cell(
     checkpoint: str, scenario: str, density: str, episodes: int, seed: int, env_config: dict | None = None
 ) -> CellResult:
     """Run `episodes` deterministic-policy episodes of one cell and count the outcomes."""
-    from learningflow.rl.algorithms import ALGO_CLASSES
     from learningflow.rl.torch_setup import configure_torch
     from learningflow.sim.scenarios import make_env
 
     configure_torch()
     start = time.monotonic()
-    ckpt = read_checkpoint(Path(checkpoint))
-    model = ALGO_CLASSES[ckpt.state.algorithm].load(io.BytesIO(ckpt.model), device="cpu")
+    model, wrapper = _policy(checkpoint)
     env = make_env(scenario, cell=CurriculumCell(density=density, motion="random"), config=env_config)
-    wrapper = ACTION_WRAPPERS[ckpt.state.algorithm]
     env = wrapper(env) if wrapper else env
     counts = dict.fromkeys(OUTCOMES, 0)
     for i in range(episodes):
@@ -131,19 +142,23 @@ def matrix_jobs(
 
 
 def evaluate_matrix(
-    checkpoint: Path,
+    checkpoint: Path | str,
     scenarios: list[str],
     densities: list[str] | None = None,
     episodes: int = 100,
     processes: int | None = None,
     env_config: dict | None = None,
 ) -> EvalMatrix:
-    """Every scenario x density cell in local processes (up to `processes` at a time)."""
-    ckpt = read_checkpoint(Path(checkpoint))  # a bad file fails here, before any process starts
+    """Every scenario x density cell in local processes (up to `processes` at a time); `checkpoint` a file, or
+    'constant:W,S,L' for a constant action."""
+    if str(checkpoint).startswith(CONSTANT):  # a bad action fails here, before any process starts
+        algorithm = ConstantPolicy.parse(str(checkpoint).removeprefix(CONSTANT)).label
+    else:
+        algorithm = read_checkpoint(Path(checkpoint)).state.algorithm  # so does a bad file
     jobs = matrix_jobs(checkpoint, scenarios, densities, episodes, env_config)
     start = time.monotonic()
     cells = run_jobs_here(jobs, processes)
-    return EvalMatrix(str(checkpoint), ckpt.state.algorithm, episodes, cells, time.monotonic() - start)
+    return EvalMatrix(str(checkpoint), algorithm, episodes, cells, time.monotonic() - start)
 
 
 def run_jobs_here(jobs: list[dict], processes: int | None = None) -> list[CellResult]:
