@@ -70,8 +70,7 @@ def _run_scenario(run_id: int) -> str:
 
 
 def _constant(text: str, checkpoint: Path | None, run_id: int | None) -> str:
-    """The job name of a constant action (rl.evaluation.CONSTANT), checked before any work."""
-    from learningflow.rl.evaluation import CONSTANT
+    """The job name of a constant action (`ConstantPolicy.job_name`), checked before any work."""
     from learningflow.rl.reference_policy import ConstantPolicy
 
     if checkpoint is not None or run_id is not None:
@@ -79,10 +78,9 @@ def _constant(text: str, checkpoint: Path | None, run_id: int | None) -> str:
             "evaluate a constant action or a checkpoint / run, not both", param_hint="--constant-action"
         )
     try:
-        ConstantPolicy.parse(text)
+        return ConstantPolicy.parse(text).job_name
     except ValueError as exc:
         raise typer.BadParameter(str(exc), param_hint="--constant-action") from None
-    return CONSTANT + text
 
 
 def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:

@@ -22,7 +22,6 @@ from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import SCENARIOS, get_scenario
 
 EVAL_SEED_BASE = 3_000_000_000
-CONSTANT = "constant:"  # a job's checkpoint naming a constant action instead of a file
 CELL_SEED_STRIDE = 100_000  # seeds between the first episodes of two cells (so at most this many episodes per cell)
 
 
@@ -79,8 +78,9 @@ def seed_ranges(scenarios: list[str], episodes: int, base: int = EVAL_SEED_BASE)
 def _policy(checkpoint: str):
     """The policy a job names and the action wrapper its algorithm needs: a checkpoint file, or a constant action
     ('constant:3,2,0', `ConstantPolicy`, in the environment's own action space)."""
-    if checkpoint.startswith(CONSTANT):
-        return ConstantPolicy.parse(checkpoint.removeprefix(CONSTANT)), None
+    constant = ConstantPolicy.from_job(checkpoint)
+    if constant is not None:
+        return constant, None
     from learningflow.rl.algorithms import ALGO_CLASSES
 
     ckpt = read_checkpoint(Path(checkpoint))
@@ -151,10 +151,8 @@ def evaluate_matrix(
 ) -> EvalMatrix:
     """Every scenario x density cell in local processes (up to `processes` at a time); `checkpoint` a file, or
     'constant:W,S,L' for a constant action."""
-    if str(checkpoint).startswith(CONSTANT):  # a bad action fails here, before any process starts
-        algorithm = ConstantPolicy.parse(str(checkpoint).removeprefix(CONSTANT)).label
-    else:
-        algorithm = read_checkpoint(Path(checkpoint)).state.algorithm  # so does a bad file
+    constant = ConstantPolicy.from_job(str(checkpoint))  # a bad action or file fails here, before any process
+    algorithm = constant.label if constant else read_checkpoint(Path(checkpoint)).state.algorithm
     jobs = matrix_jobs(checkpoint, scenarios, densities, episodes, env_config)
     start = time.monotonic()
     cells = run_jobs_here(jobs, processes)

@@ -12,6 +12,7 @@ import numpy as np
 
 from learningflow.sim.envs.action import LANE_CHANGES, N_WAYPOINTS, SPEED_FRACTIONS
 
+JOB_PREFIX = "constant:"  # an evaluation job's checkpoint that names a constant action instead of a file
 SIZES = (N_WAYPOINTS, len(SPEED_FRACTIONS), len(LANE_CHANGES))
 MEANING = (
     f"waypoint 0-{N_WAYPOINTS - 1}, speed 0-{len(SPEED_FRACTIONS) - 1} "
@@ -35,6 +36,16 @@ class ConstantPolicy:
         if any(a >= n for a, n in zip(action, SIZES, strict=True)):
             raise ValueError(f"constant action {text!r} is out of range: {MEANING}")
         return cls(action)
+
+    @classmethod
+    def from_job(cls, checkpoint: str) -> ConstantPolicy | None:
+        """The constant action an evaluation job's checkpoint names ('constant:3,2,0'), or None for a file."""
+        return cls.parse(checkpoint.removeprefix(JOB_PREFIX)) if checkpoint.startswith(JOB_PREFIX) else None
+
+    @property
+    def job_name(self) -> str:
+        """What an evaluation job carries as its checkpoint for this policy (jobs stay plain JSON)."""
+        return JOB_PREFIX + ",".join(map(str, self.action))
 
     @property
     def label(self) -> str:
