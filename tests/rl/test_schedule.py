@@ -29,6 +29,19 @@ def test_plans_and_fresh_policies_per_preset():
     assert not any(sched("learningflow", 5).fresh_policy_at(i) for i in range(5))
 
 
+def test_autoreward_trains_iterations_plus_one_times_as_evenly_as_stages_allow():
+    # 20 stages (the experiments' 2,000 episodes) hold six trainings, not five of ceil(20 / 6) stages each.
+    ar5 = sched("autoreward_iter5", 20)
+    assert [i for i in range(20) if ar5.starts_training(i)] == [0, 4, 7, 10, 14, 17]
+    for stages in range(6, 40):
+        s = sched("autoreward_iter5", stages)
+        starts = [i for i in range(stages) if s.starts_training(i)]
+        lengths = [b - a for a, b in itertools.pairwise([*starts, stages])]
+        assert len(starts) == 6 and max(lengths) - min(lengths) <= 1, (stages, starts)
+        assert [s.training_of(i) for i in starts] == list(range(6))
+    assert not any(sched("autoreward_iter0", 7).starts_training(i) for i in range(1, 7))
+
+
 def test_stage_fields():
     lf = sched("learningflow", 4).stage_fields("dqn", 1, "ck")
     assert lf["eps"] == pytest.approx(0.24) and lf["pool"] == () and lf["checkpoint_in"] == "ck"

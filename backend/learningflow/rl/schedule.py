@@ -87,13 +87,18 @@ class RunSchedule(BaseModel):
         """The seed of stage i's training and of its reward candidates' short evaluation."""
         return run_seed + SEED_STRIDE * stage_index
 
-    @property
-    def stages_per_training(self) -> int:
-        """AutoReward splits the stages into iterations + 1 whole trainings; the others train once."""
-        return -(-self.total_stages // self.preset.trainings())
+    def training_of(self, stage_index: int) -> int:
+        """Which whole training a stage belongs to: AutoReward splits the stages into iterations + 1 trainings
+        as evenly as whole stages allow (training k starts at stage ceil(k * stages / trainings)); the others
+        train once."""
+        return stage_index * self.preset.trainings() // self.total_stages
+
+    def training_start(self, training: int) -> int:
+        """The first stage of a training (the inverse of `training_of`: ceil(k * stages / trainings))."""
+        return -(-training * self.total_stages // self.preset.trainings())
 
     def starts_training(self, stage_index: int) -> bool:
-        return stage_index % self.stages_per_training == 0
+        return stage_index == self.training_start(self.training_of(stage_index))
 
     def plans_at(self, stage_index: int) -> bool:
         """Whether the agents (and a reviewer) decide this stage."""
@@ -119,8 +124,7 @@ class RunSchedule(BaseModel):
         if not self.preset.agents:
             return None
         if self.preset.reward_iterations is not None:  # the next training start
-            per = self.stages_per_training
-            after = (stage_index // per + 1) * per
+            after = self.training_start(self.training_of(stage_index) + 1)
         else:  # the first stage starting at or after the next multiple of N_R: ceil(m * N_R / N_C)
             multiple = self.first_episode(stage_index) // self.reward_interval + 1
             after = max(stage_index + 1, -(-multiple * self.reward_interval // self.stage_episodes))
