@@ -156,20 +156,11 @@ def _sct(cell: dict) -> str:
     return f"{_ci(cell['success'])} " + " ".join("-" if m is None else f"{m:.0f}" for m in means)
 
 
-def trained_with(environments: list[dict]) -> str:
-    """The reports' "Trained with" line in words: the one numeric stack, or each with its runs (they do not
-    reproduce each other bit for bit)."""
-    if not environments:
-        return "no checkpoint yet"
-    if len(environments) == 1:
-        return f"{environments[0]['label']} (every checkpoint)"
-    stacks = "; ".join(f"{e['label']} (runs {', '.join(map(str, e['runs']))})" for e in environments)
-    return f"{len(environments)} numeric stacks, runs of different ones do not reproduce each other: {stacks}"
-
-
 def print_experiment(console: Console, data: dict) -> None:
     """State, the numeric stacks it was trained with, Table I (success % per density), the success differences
     against the baseline with verdicts, success at every budget with its paired difference, and the runs left out."""
+    from learningflow.experiments.results import trained_with  # the domain, imported only when a table is shown
+
     e, t = data["experiment"], data["table"]
     console.print(
         Text(

@@ -203,3 +203,17 @@ def environments(session: Session, run_list: list[Run]) -> list[dict]:
         }
         for g in ordered
     ]
+
+
+def trained_with(environments: list[dict]) -> str:
+    """The reports' "Trained with" line in words (Markdown and terminal; the HTML page marks up the same words):
+    the one numeric stack, or each with its runs, which do not reproduce each other bit for bit."""
+    if not environments:
+        return "no checkpoint yet"
+    if len(environments) == 1:
+        return f"{environments[0]['label']} (every checkpoint)"
+    stacks = "; ".join(f"{e['label']} (runs {', '.join(map(str, e['runs']))})" for e in environments)
+    return (
+        f"{len(environments)} numeric stacks, so runs trained under different ones do not reproduce each other "
+        f"bit for bit: {stacks}"
+    )

@@ -18,6 +18,7 @@ from sqlalchemy import case, func
 from sqlmodel import Session, select
 
 from learningflow import __version__, runs
+from learningflow.experiments.results import trained_with
 from learningflow.reports.series import run_series
 from learningflow.reports.views import (
     agent_call_view,
@@ -154,7 +155,7 @@ def _env() -> Environment:
         undefined=StrictUndefined,
     )
     env.filters["markdown"] = lambda text: Markup(_markdown.render(text or ""))
-    env.filters.update(md_text=md_text, md_cell=md_cell, fence=fence)
+    env.filters.update(md_text=md_text, md_cell=md_cell, fence=fence, trained_with=trained_with)
     return env
 
 
