@@ -72,7 +72,7 @@ class OvertakingEnv(LearningFlowEnv):
 
 
 class OvertakingHardEnv(OvertakingEnv):
-    """Overtaking with more vehicles ahead (`VEHICLE_COUNTS`), closer together and slower (35-55% of the limit), so
+    """Overtaking with more vehicles ahead (`VEHICLE_COUNTS`), closer together and slower (`TRAFFIC_SPEED`), so
     following the slowest does not finish the route in time and passing needs gaps in busier lanes. Calibrated
     (attempt 3, docs/results.md) so that vanilla PPO lands near the paper's vanilla row. Same road, ego, reward and
     success as `overtaking`."""
