@@ -116,6 +116,10 @@ def test_cli_evaluates_a_constant_action_on_the_same_seeds(action, outcome):
         (["--constant-action", "3,2"], "three integers like 3,2,0 (waypoint 0-4, speed 0-4 (0, 25, 50, 75, 100 %"),
         (["--constant-action", "3,5,0"], "out of range"),
         (["--constant-action", "3,2,0", "--run-id", "1"], "not both"),
+        (["--constant-action", "best"], "best needs exactly one --scenario"),
+        (["--constant-action", "best", "-s", "merging", "-s", "overtaking"], "best needs exactly one --scenario"),
+        (["--constant-action", "best", "-s", "highway"], "unknown 'highway'; valid: merging"),
+        (["--constant-action", "bset"], "or 'best'"),
     ],
 )
 def test_cli_refuses_a_bad_constant_action_before_any_work(args, words):
@@ -123,3 +127,39 @@ def test_cli_refuses_a_bad_constant_action_before_any_work(args, words):
 
     result = CliRunner().invoke(app, ["eval", *args, "-n", "1"])
     assert result.exit_code == 2 and words in " ".join(result.output.replace("│", " ").split())
+
+
+def test_constant_actions_are_ranked_on_the_validation_seeds_best_first():
+    from learningflow.rl.open_loop import rank_constants
+    from learningflow.rl.reference_policy import ConstantPolicy
+
+    every = ConstantPolicy.every()
+    assert len(every) == 75 == len(set(every)) and every[0].action == (0, 0, 0) and every[-1].action == (4, 4, 2)
+    still, slow, half = ConstantPolicy((3, 0, 1)), ConstantPolicy((0, 1, 1)), ConstantPolicy((3, 2, 1))
+    seen = []
+    ranking = rank_constants(
+        "overtaking",
+        ["empty"],
+        2,
+        processes=2,
+        env_config=FAST_ENV,
+        actions=[still, slow, half],
+        progress=lambda done, jobs: seen.append((done, jobs)),
+    )
+    # half the limit arrives on the empty road; a quarter of it and standing still run out of time: a tie, which
+    # keeps the given order
+    assert ranking == [(half, 100.0), (still, 0.0), (slow, 0.0)]
+    assert seen[-1] == (3, 3) and [d for d, _ in seen] == [1, 2, 3]
+
+
+@pytest.mark.slow
+def test_cli_evaluates_the_best_constant_action_of_the_validation_seeds():
+    from learningflow.cli.main import app
+
+    args = ["eval", "--constant-action", "best", "-n", "2", "-s", "overtaking", "-d", "empty"]
+    result = CliRunner().invoke(app, [*args, "--controller", "highway", "--json"])
+    assert result.exit_code == 0, result.output
+    payload = json.loads(result.output.strip().splitlines()[-1])
+    assert "Best constant actions of 75 on overtaking" in " ".join(result.output.split())
+    assert payload["algorithm"] == "constant 0,2,0"  # the first of the 100 % actions in index order
+    assert "evaluating the best, constant 0,2,0, on the evaluation seeds" in result.output

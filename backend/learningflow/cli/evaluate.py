@@ -7,6 +7,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
+from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from learningflow.cli.consoles import console
@@ -69,18 +70,60 @@ def _run_scenario(run_id: int) -> str:
         return session.get(Run, run_id).scenario
 
 
-def _constant(text: str, checkpoint: Path | None, run_id: int | None) -> str:
-    """The job name of a constant action (`ConstantPolicy.job_name`), checked before any work."""
+def _constant(text: str, checkpoint: Path | None, run_id: int | None) -> str | None:
+    """The job name of a constant action (`ConstantPolicy.job_name`), or None for 'best', checked before any work."""
     from learningflow.rl.reference_policy import ConstantPolicy
 
     if checkpoint is not None or run_id is not None:
         raise typer.BadParameter(
             "evaluate a constant action or a checkpoint / run, not both", param_hint="--constant-action"
         )
+    if text == "best":
+        return None
     try:
         return ConstantPolicy.parse(text).job_name
     except ValueError as exc:
-        raise typer.BadParameter(str(exc), param_hint="--constant-action") from None
+        raise typer.BadParameter(f"{exc}; or 'best'", param_hint="--constant-action") from None
+
+
+def _best_constant(scenarios: list[str] | None, densities: list[str], processes: int, env_config: dict | None) -> str:
+    """Rank every constant action on the validation seeds (`rl.open_loop`), show the best five, return the best's
+    job name."""
+    from learningflow.rl.open_loop import rank_constants
+    from learningflow.rl.reference_policy import ConstantPolicy
+    from learningflow.rl.selection import Selection
+
+    if not scenarios or len(scenarios) != 1:
+        raise typer.BadParameter(
+            "--constant-action best needs exactly one --scenario (each scenario has its own best action)",
+            param_hint="--constant-action",
+        )
+    validation, out = Selection(), console()
+    total = len(ConstantPolicy.every())
+    columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
+    with Progress(*columns, console=out, transient=True) as bar:
+        task = bar.add_task(f"{total} constant actions on validation seeds")
+        ranking = rank_constants(
+            scenarios[0],
+            densities,
+            validation.episodes,
+            validation.seed,
+            processes or None,
+            env_config,
+            lambda done, jobs: bar.update(task, completed=done, total=jobs),
+        )
+    table = Table(
+        title=f"Best constant actions of {total} on {scenarios[0]}: success % over {', '.join(densities)}, "
+        f"{validation.episodes} validation episodes each (first seed {validation.seed})"
+    )
+    table.add_column("action (waypoint, speed, lane change)")
+    table.add_column("validation S(%)", justify="right")
+    for policy, success in ranking[:5]:
+        table.add_row(",".join(map(str, policy.action)), f"{success:.1f}")
+    out.print(table)
+    best = ranking[0][0]
+    out.print(f"evaluating the best, {best.label}, on the evaluation seeds", highlight=False)
+    return best.job_name
 
 
 def store_evaluation(run_id: int, matrix: EvalMatrix) -> int:
@@ -126,7 +169,9 @@ def evaluate(
         typer.Option(
             help="Evaluate a constant action instead of a checkpoint, three indices W,S,L (waypoint, speed fraction, "
             "lane change; e.g. 3,2,0: the fourth waypoint at half the limit, lane change left): the open-loop floor "
-            "a learned policy must beat on the same seeds."
+            "a learned policy must beat on the same seeds. 'best': the best of all 75 on the validation seeds "
+            "(10 episodes per density, one --scenario, one process per core by default), then evaluated like any "
+            "policy."
         ),
     ] = None,
     json_output: Annotated[bool, typer.Option("--json", help="Print the matrix as JSON on the last line.")] = False,
@@ -134,14 +179,17 @@ def evaluate(
     """Run the S/C/TO matrix: each scenario x density, motion mode random, deterministic policy, fixed seeds."""
     if controller not in ("mpc", "highway"):
         raise typer.BadParameter("use mpc or highway", param_hint="--controller")
-    if constant_action is not None:
-        checkpoint = _constant(constant_action, checkpoint, run_id)
     for given, valid, flag in ((scenario, SCENARIOS, "--scenario"), (density, DENSITIES, "--density")):
         unknown = [v for v in given or [] if v not in valid]
         if unknown:
             raise typer.BadParameter(
                 f"unknown {', '.join(map(repr, unknown))}; valid: {', '.join(valid)}", param_hint=flag
             )
+    env_config = {"low_level": controller} if controller != "mpc" else None
+    if constant_action is not None:
+        checkpoint = _constant(constant_action, checkpoint, run_id) or _best_constant(
+            scenario, list(density or DENSITIES), processes, env_config
+        )
     if run_id is not None:
         latest = _check_run(run_id)  # before the work, not after
         checkpoint = checkpoint or latest
@@ -164,7 +212,7 @@ def evaluate(
             densities=list(density or DENSITIES),
             episodes=episodes,
             processes=processes or None,
-            env_config={"low_level": controller} if controller != "mpc" else None,
+            env_config=env_config,
         )
     except CheckpointError as exc:
         typer.echo(f"error: {exc}", err=True)

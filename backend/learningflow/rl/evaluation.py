@@ -9,7 +9,8 @@ from __future__ import annotations
 import io
 import multiprocessing
 import time
-from concurrent.futures import ProcessPoolExecutor
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -159,11 +160,18 @@ def evaluate_matrix(
     return EvalMatrix(str(checkpoint), algorithm, episodes, cells, time.monotonic() - start)
 
 
-def run_jobs_here(jobs: list[dict], processes: int | None = None) -> list[CellResult]:
-    """`evaluate_cell` jobs in local processes (up to `processes` at a time), results in job order."""
+def run_jobs_here(
+    jobs: list[dict], processes: int | None = None, progress: Callable[[int, int], None] | None = None
+) -> list[CellResult]:
+    """`evaluate_cell` jobs in local processes (up to `processes` at a time), results in job order; `progress`
+    hears (jobs done, jobs) as they finish."""
     if not jobs:
         return []
     preload_forkserver()
     ctx = multiprocessing.get_context("forkserver")
     with ProcessPoolExecutor(max_workers=min(processes or len(jobs), len(jobs)), mp_context=ctx) as pool:
-        return [f.result() for f in [pool.submit(evaluate_cell, **job) for job in jobs]]
+        futures = [pool.submit(evaluate_cell, **job) for job in jobs]
+        for done, _ in enumerate(as_completed(futures), 1):
+            if progress:
+                progress(done, len(jobs))
+        return [f.result() for f in futures]

@@ -6,6 +6,7 @@ without reacting to traffic (docs/results.md, session 18, overtaking_hard).
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,6 +37,11 @@ class ConstantPolicy:
         if any(a >= n for a, n in zip(action, SIZES, strict=True)):
             raise ValueError(f"constant action {text!r} is out of range: {MEANING}")
         return cls(action)
+
+    @classmethod
+    def every(cls) -> list[ConstantPolicy]:
+        """All constant actions of the action space (5 x 5 x 3 = 75), in index order."""
+        return [cls(a) for a in itertools.product(*map(range, SIZES))]
 
     @classmethod
     def from_job(cls, checkpoint: str) -> ConstantPolicy | None:
