@@ -106,11 +106,11 @@ def _best_constant(scenarios: list[str] | None, densities: list[str], processes:
         ranking = rank_constants(
             scenarios[0],
             densities,
-            validation.episodes,
-            validation.seed,
-            processes or None,
-            env_config,
-            lambda done, jobs: bar.update(task, completed=done, total=jobs),
+            episodes=validation.episodes,
+            seed_base=validation.seed,
+            processes=processes or None,
+            env_config=env_config,
+            progress=lambda done, jobs: bar.update(task, completed=done, total=jobs),
         )
     table = Table(
         title=f"Best constant actions of {total} on {scenarios[0]}: success % over {', '.join(densities)}, "
