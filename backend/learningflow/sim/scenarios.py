@@ -17,6 +17,18 @@ from learningflow.sim.envs import ENV_CLASSES, ENV_IDS
 from learningflow.sim.envs.base import default_reward_source
 from learningflow.sim.reward_state import RewardFn, RewardState
 
+
+def _steps(name: str) -> int:
+    """The env's step budget (policy steps of 1 s before a timeout): the env class owns it, the spec repeats none."""
+    return ENV_CLASSES[name].CONFIG_DEFAULTS["max_steps"]
+
+
+def _traffic_speed(name: str) -> str:
+    """The env's traffic speed range in words, e.g. '40-70% of the limit'."""
+    low, high = ENV_CLASSES[name].TRAFFIC_SPEED
+    return f"{100 * low:g}-{100 * high:g}% of the limit"
+
+
 _COMMON = (
     " Each decision (once per second) picks one of the 5 nearest waypoints ahead on the "
     "reference path, a reference speed of 0, 1/4, 1/2, 3/4 or 1 times the speed limit, and a "
@@ -50,7 +62,7 @@ SCENARIOS: dict[str, ScenarioSpec] = {
             "waiting too long forces a stop at the end of the merge lane." + _COMMON
         ),
         vehicle_counts=VEHICLE_COUNTS["merging"],
-        max_steps=30,
+        max_steps=_steps("merging"),
         route_length=350.0,
         env_id=ENV_IDS["merging"],
     ),
@@ -60,11 +72,11 @@ SCENARIOS: dict[str, ScenarioSpec] = {
             "Multi-lane overtaking: the ego vehicle starts in the middle lane of a straight "
             "three-lane road and must reach the end of the road section, about 380 m ahead, "
             "without colliding. Speed limit 25 m/s. The surrounding vehicles drive ahead of the "
-            "ego at 40-70% of the limit (the first one in the ego lane) with IDM/MOBIL "
+            f"ego at {_traffic_speed('overtaking')} (the first one in the ego lane) with IDM/MOBIL "
             "behaviour, so the ego has to change lanes to pass them." + _COMMON
         ),
         vehicle_counts=VEHICLE_COUNTS["overtaking"],
-        max_steps=40,
+        max_steps=_steps("overtaking"),
         route_length=390.0,
         env_id=ENV_IDS["overtaking"],
     ),
@@ -72,28 +84,29 @@ SCENARIOS: dict[str, ScenarioSpec] = {
 
 
 _MERGING_HARD = ENV_CLASSES["merging_hard"]  # the description's numbers are the env's own
-_MERGING_HARD_STEPS = _MERGING_HARD.CONFIG_DEFAULTS["max_steps"]  # the env's step budget, 1 s each
 _MERGE_LENGTH = _MERGING_HARD.MERGE_WINDOW[1] - _MERGING_HARD.MERGE_WINDOW[0]  # m, ends at the barrier
 SCENARIOS["merging_hard"] = ScenarioSpec(
     name="merging_hard",
     description=SCENARIOS["merging"].description.replace(
         "Surrounding vehicles drive on the two main lanes",
-        f"The ego may merge only on the last {_MERGE_LENGTH:g} m before the barrier and has {_MERGING_HARD_STEPS} s "
+        f"The ego may merge only on the last {_MERGE_LENGTH:g} m before the barrier and has {_steps('merging_hard')} s "
         "to reach the target. "
         "Surrounding vehicles drive close together, closing in from behind the ego, on the two main lanes; "
         f"they brake at most {_MERGING_HARD.TRAFFIC_OVERRIDES['ACC_MAX']:g} m/s^2 for a car that cuts in, and drive",
     ),
     vehicle_counts=VEHICLE_COUNTS["merging_hard"],
-    max_steps=_MERGING_HARD_STEPS,
+    max_steps=_steps("merging_hard"),
     route_length=SCENARIOS["merging"].route_length,
     env_id=ENV_IDS["merging_hard"],
     reward="merging",
 )
 SCENARIOS["overtaking_hard"] = ScenarioSpec(
     name="overtaking_hard",
-    description=SCENARIOS["overtaking"].description.replace("at 40-70% of the limit", "at 35-55% of the limit"),
+    description=SCENARIOS["overtaking"].description.replace(
+        _traffic_speed("overtaking"), _traffic_speed("overtaking_hard")
+    ),
     vehicle_counts=VEHICLE_COUNTS["overtaking_hard"],
-    max_steps=SCENARIOS["overtaking"].max_steps,
+    max_steps=_steps("overtaking_hard"),
     route_length=SCENARIOS["overtaking"].route_length,
     env_id=ENV_IDS["overtaking_hard"],
     reward="overtaking",
