@@ -1,11 +1,14 @@
-"""CLI tables written to a pipe or a file keep their full width (never cut to 80 columns)."""
+"""CLI tables written to a pipe or a file keep their full width (never cut to 80 columns); progress reaches a log."""
 
 from __future__ import annotations
 
 import io
 
-from learningflow.cli.consoles import PIPED_WIDTH, console
+from learningflow.cli.consoles import PIPED_WIDTH, LoggedProgress, console
+from rich.console import Console
+from rich.progress import MofNCompleteColumn, TextColumn
 from rich.table import Table
+from rich.text import Text
 
 
 def test_a_piped_console_is_wide_and_a_table_keeps_its_words(monkeypatch):
@@ -18,3 +21,21 @@ def test_a_piped_console_is_wide_and_a_table_keeps_its_words(monkeypatch):
     out.print(table)
     text = piped.getvalue()
     assert "Medium 94 / 6 / 0" in text and "Highest 56 / 40 / 4" in text and "…" not in text
+
+
+def _progress_lines(every_s: float, terminal: bool) -> list[str]:
+    log = io.StringIO()
+    out = Console(file=log, force_terminal=terminal, width=120)
+    columns = (TextColumn("run 7"), MofNCompleteColumn())
+    with LoggedProgress(*columns, console=out, every_s=every_s, auto_refresh=False) as bar:
+        task = bar.add_task("", total=10)
+        for done in (3, 6):
+            bar.update(task, completed=done)
+    lines = [" ".join(Text.from_ansi(line).plain.split()) for line in log.getvalue().splitlines()]
+    return [line for line in lines if "run 7" in line]
+
+
+def test_progress_written_to_a_log_prints_lines_a_live_bar_would_show():
+    assert _progress_lines(every_s=0.0, terminal=False) == ["run 7 3/10", "run 7 6/10", "run 7 6/10"]  # + the end
+    assert _progress_lines(every_s=3600.0, terminal=False) == ["run 7 3/10", "run 7 6/10"]  # the first, the end
+    assert _progress_lines(every_s=0.0, terminal=True) == ["run 7 0/10", "run 7 6/10"]  # the live bar, drawn in place

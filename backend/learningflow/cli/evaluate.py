@@ -7,10 +7,10 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Annotated
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from learningflow.cli.consoles import console
+from learningflow.cli.consoles import LoggedProgress, console
 from learningflow.sim.curriculum import DENSITIES
 from learningflow.sim.outcomes import OUTCOMES
 from learningflow.sim.scenarios import PAPER_SCENARIOS, SCENARIOS
@@ -101,7 +101,7 @@ def _best_constant(scenarios: list[str] | None, densities: list[str], processes:
     validation, out = Selection(), console()
     total = len(ConstantPolicy.every())
     columns = (TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeElapsedColumn())
-    with Progress(*columns, console=out, transient=True) as bar:
+    with LoggedProgress(*columns, console=out, transient=True) as bar:
         task = bar.add_task(f"{total} constant actions on validation seeds")
         ranking = rank_constants(
             scenarios[0],

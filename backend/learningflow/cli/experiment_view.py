@@ -10,7 +10,7 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 from rich.table import Table
 from rich.text import Text
 
@@ -127,7 +127,7 @@ def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Co
         TextColumn("ETA"),
         TimeRemainingColumn(),
     )
-    with Progress(*columns, console=console) as progress:
+    with consoles.LoggedProgress(*columns, console=console) as progress:
         task = progress.add_task("", total=total, id=data["experiment"]["id"], status="", runs="")
         halted = False
         while True:

@@ -11,7 +11,7 @@ import time
 from collections import Counter, deque
 
 import typer
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import BarColumn, MofNCompleteColumn, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
 from learningflow.cli import consoles
 from learningflow.rl.presets import METHODS
@@ -164,7 +164,7 @@ def train(
         TextColumn("ETA"),
         TimeRemainingColumn(),
     )
-    with Progress(*columns, console=console, transient=False) as progress:
+    with consoles.LoggedProgress(*columns, console=console, transient=False) as progress:
         task = progress.add_task(f"{scenario}/{method}/{algorithm}", total=episodes, run=run_id, window=window, sct="-")
         while worker.is_alive():
             worker.join(0.5)
