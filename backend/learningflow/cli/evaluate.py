@@ -119,7 +119,7 @@ def _best_constant(scenarios: list[str] | None, densities: list[str], processes:
     table.add_column("action (waypoint, speed, lane change)")
     table.add_column("validation S(%)", justify="right")
     for policy, success in ranking[:5]:
-        table.add_row(",".join(map(str, policy.action)), f"{success:.1f}")
+        table.add_row(policy.text, f"{success:.1f}")
     out.print(table)
     best = ranking[0][0]
     out.print(f"evaluating the best, {best.label}, on the evaluation seeds", highlight=False)

@@ -51,11 +51,16 @@ class ConstantPolicy:
     @property
     def job_name(self) -> str:
         """What an evaluation job carries as its checkpoint for this policy (jobs stay plain JSON)."""
-        return JOB_PREFIX + ",".join(map(str, self.action))
+        return JOB_PREFIX + self.text
+
+    @property
+    def text(self) -> str:
+        """The action as `parse` reads it: '3,2,0'."""
+        return ",".join(map(str, self.action))
 
     @property
     def label(self) -> str:
-        return "constant " + ",".join(map(str, self.action))
+        return "constant " + self.text
 
     def predict(self, observation, deterministic: bool = True) -> tuple[np.ndarray, None]:
         return np.asarray(self.action, dtype=np.int64), None
