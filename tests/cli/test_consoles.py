@@ -39,3 +39,22 @@ def test_progress_written_to_a_log_prints_lines_a_live_bar_would_show():
     assert _progress_lines(every_s=0.0, terminal=False) == ["run 7 3/10", "run 7 6/10", "run 7 6/10"]  # + the end
     assert _progress_lines(every_s=3600.0, terminal=False) == ["run 7 3/10", "run 7 6/10"]  # the first, the end
     assert _progress_lines(every_s=0.0, terminal=True) == ["run 7 0/10", "run 7 6/10"]  # the live bar, drawn in place
+
+
+def test_following_an_experiment_in_a_log_says_what_it_counts():
+    from learningflow.cli.experiment_view import follow_experiment
+
+    def detail(status: str, episodes: list[int], evaluated: int) -> dict:
+        runs = [{"episodes_done": n, "evaluated": i < evaluated} for i, n in enumerate(episodes)]
+        finished = sum(n == 200 for n in episodes)
+        experiment = {"id": 3, "status": status, "runs": 2, "finished": finished, "evaluated": evaluated}
+        experiment["spec"] = {"total_episodes": 200}
+        return {"experiment": experiment, "runs": runs}
+
+    reads = iter([detail("running", [100, 50], 0), detail("done", [200, 200], 2)])
+    log = io.StringIO()
+    last = follow_experiment(lambda: next(reads), poll_s=0.0, console=Console(file=log, width=200))
+    assert last["experiment"]["status"] == "done"
+    lines = [" ".join(line.split()) for line in log.getvalue().splitlines() if "experiment 3" in line]
+    assert "150/402 episodes and evaluations; runs 0/2 finished, 0 evaluated" in lines[0]  # 2 x (200 + 1)
+    assert "402/402 episodes and evaluations; runs 2/2 finished, 2 evaluated" in lines[-1]
