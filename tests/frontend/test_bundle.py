@@ -179,8 +179,19 @@ def test_editor_round_trips_typed_text(page):
 
 def test_editor_bracket_matching(page):
     _make_editor(page, "x = (1, [2, 3])\n")
-    page.evaluate("() => { window.ed.focus(); window.ed.view.dispatch({selection: {anchor: 4}}); }")
-    assert page.locator("#editor .cm-matchingBracket").count() == 2
+    # The cursor before "(" marks it and its ")". CodeMirror matches on the syntax tree, which it parses in the
+    # background, and re-marks only when the selection moves: on a loaded machine the first move can come before
+    # the parse (the bracket then shows as unmatched), so place the cursor again until the tree is there.
+    page.wait_for_function(
+        """() => {
+            window.ed.focus();
+            window.ed.view.dispatch({selection: {anchor: 4}});
+            return document.querySelectorAll('#editor .cm-matchingBracket').length === 2;
+        }""",
+        timeout=10_000,
+    )
+    assert page.locator("#editor .cm-matchingBracket").all_inner_texts() == ["(", ")"]
+    assert page.locator("#editor .cm-nonmatchingBracket").count() == 0
 
 
 def test_mark_error_shows_message_and_clears(page):
