@@ -133,7 +133,8 @@ def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Co
         while True:
             e = data["experiment"]
             done = sum(r["episodes_done"] + r["evaluated"] for r in data["runs"])
-            runs_text = f"episodes and evaluations; runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
+            finished = f"runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
+            runs_text = f"episodes and evaluations; {finished}"
             progress.update(task, completed=done, status=e["status"], runs=runs_text)
             if e["status"] in SETTLED or (e["status"] in WAITING and halted):
                 return data
