@@ -11,6 +11,7 @@ import pytest
 from learningflow.cli.embedded import worker_command
 from learningflow.cli.local_processes import stop_processes
 from learningflow.cli.main import app
+from learningflow.schemas.experiment_requests import EXPERIMENT_SELECT_LAST
 from typer.testing import CliRunner
 
 from tests.support.stack import REPO
@@ -24,7 +25,10 @@ TINY = {
     "stage_episodes": 2,
     "reward_interval": 2,
     "eval_episodes": 2,
-    "selection": {"last": 3, "episodes": 2},  # the experiments' rule, on 2 validation episodes a density (default 10)
+    "selection": {
+        "last": EXPERIMENT_SELECT_LAST,
+        "episodes": 2,
+    },  # the experiments' rule, on 2 validation episodes a density (default 10)
     "rank_episodes": 2,  # the K-candidate short evaluation, 2 episodes a candidate (default 10)
 }
 

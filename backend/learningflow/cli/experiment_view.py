@@ -61,6 +61,7 @@ NEnvsOpt = Annotated[
 
 SETTLED = ("done", "stopped")  # the progress bar stops following here, or at a WAITING state seen twice in a row
 WAITING = ("paused", "awaiting review")
+ETA_WINDOW_S = 300.0  # s of progress the ETA's speed is averaged over: several stages of every worker
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -127,14 +128,16 @@ def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Co
         TextColumn("ETA"),
         TimeRemainingColumn(),
     )
-    with consoles.LoggedProgress(*columns, console=console) as progress:
+    # Episodes arrive a stage (100) at a time: rich's 30 s speed window would make the ETA jump between stages.
+    with consoles.LoggedProgress(*columns, console=console, speed_estimate_period=ETA_WINDOW_S) as progress:
         task = progress.add_task("", total=total, id=data["experiment"]["id"], status="", runs="")
         halted = False
         while True:
             e = data["experiment"]
             done = sum(r["episodes_done"] + r["evaluated"] for r in data["runs"])
-            finished = f"runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
-            runs_text = f"episodes and evaluations; {finished}"
+            runs_text = (
+                f"episodes and evaluations; runs {e['finished']}/{e['runs']} finished, {e['evaluated']} evaluated"
+            )
             progress.update(task, completed=done, status=e["status"], runs=runs_text)
             if e["status"] in SETTLED or (e["status"] in WAITING and halted):
                 return data
