@@ -25,10 +25,8 @@ TINY = {
     "stage_episodes": 2,
     "reward_interval": 2,
     "eval_episodes": 2,
-    "selection": {
-        "last": EXPERIMENT_SELECT_LAST,
-        "episodes": 2,
-    },  # the experiments' rule, on 2 validation episodes a density (default 10)
+    # the experiments' rule, on 2 validation episodes a density (default 10)
+    "selection": {"last": EXPERIMENT_SELECT_LAST, "episodes": 2},
     "rank_episodes": 2,  # the K-candidate short evaluation, 2 episodes a candidate (default 10)
 }
 

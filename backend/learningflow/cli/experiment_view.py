@@ -61,7 +61,9 @@ NEnvsOpt = Annotated[
 
 SETTLED = ("done", "stopped")  # the progress bar stops following here, or at a WAITING state seen twice in a row
 WAITING = ("paused", "awaiting review")
-ETA_WINDOW_S = 300.0  # s of progress the ETA's speed is averaged over: several stages of every worker
+# s of progress the ETA's speed is averaged over: episodes arrive a stage (100) at a time, so rich's default 30 s
+# window made the ETA jump between stages
+ETA_WINDOW_S = 300.0
 
 
 def parse_seeds(text: str) -> list[int]:
@@ -128,7 +130,6 @@ def follow_experiment(read: Callable[[], dict], poll_s: float = 2.0, console: Co
         TextColumn("ETA"),
         TimeRemainingColumn(),
     )
-    # Episodes arrive a stage (100) at a time: rich's 30 s speed window would make the ETA jump between stages.
     with consoles.LoggedProgress(*columns, console=console, speed_estimate_period=ETA_WINDOW_S) as progress:
         task = progress.add_task("", total=total, id=data["experiment"]["id"], status="", runs="")
         halted = False
