@@ -80,41 +80,41 @@ def test_evidence_pools_every_cell_played_over_the_window():
 
 def test_a_mastered_cell_advances_along_the_path():
     plan = plan_curriculum(memory(stage(0, "empty/normal", {"empty/normal": (95, 5, 0)})))
-    assert (plan.verdict, plan.cell) == ("advance", "low/normal")
+    assert (plan.verdict, plan.cell) == ("advance", "low/random")
     assert any("empty/normal is mastered (success lower bound" in line for line in plan.lines)
     assert "empty/normal" in plan.rehearsal.cells  # mastered most recently: rehearsed beside the target mix
 
 
 def test_one_good_stage_of_few_episodes_does_not_count_as_mastered():
-    plan = plan_curriculum(memory(stage(0, "low/normal", {"low/normal": (4, 0, 0)})))
-    assert (plan.verdict, plan.cell) == ("hold", "low/normal")
+    plan = plan_curriculum(memory(stage(0, "low/random", {"low/random": (4, 0, 0)})))
+    assert (plan.verdict, plan.cell) == ("hold", "low/random")
     assert any("not mastered yet (success lower bound 71% < 75%)" in line for line in plan.lines)
 
 
 def test_cells_the_rehearsal_already_proved_are_skipped():
-    played = {"low/normal": (90, 5, 0), "low/random": (40, 0, 0), "medium/normal": (3, 7, 0)}
-    plan = plan_curriculum(memory(stage(0, "low/normal", played)))
-    assert (plan.verdict, plan.cell) == ("advance", "medium/normal")
+    played = {"empty/normal": (90, 5, 0), "low/random": (40, 0, 0), "medium/random": (3, 7, 0)}
+    plan = plan_curriculum(memory(stage(0, "empty/normal", played)))
+    assert (plan.verdict, plan.cell) == ("advance", "medium/random")
     assert "Skipped as already mastered: low/random." in plan.lines
 
 
 def test_collisions_dominating_step_back():
-    plan = plan_curriculum(memory(stage(0, "medium/normal", {"medium/normal": (20, 70, 10)})))
+    plan = plan_curriculum(memory(stage(0, "medium/random", {"medium/random": (20, 70, 10)})))
     assert (plan.verdict, plan.cell) == ("step_back", "low/random")
     assert any("below 30% with collisions dominating: step back to low/random" in line for line in plan.lines)
 
 
 def test_rising_collisions_on_the_same_cell_step_back():
     m = memory(
-        stage(0, "medium/normal", {"medium/normal": (70, 20, 10)}),
-        stage(1, "medium/normal", {"medium/normal": (55, 35, 10)}),
+        stage(0, "medium/random", {"medium/random": (70, 20, 10)}),
+        stage(1, "medium/random", {"medium/random": (55, 35, 10)}),
     )
     plan = plan_curriculum(m)
     assert (plan.verdict, plan.cell) == ("step_back", "low/random")
-    assert any("Collisions on medium/normal rose from 20% to 35%" in line for line in plan.lines)
+    assert any("Collisions on medium/random rose from 20% to 35%" in line for line in plan.lines)
     steady = memory(
-        stage(0, "medium/normal", {"medium/normal": (70, 20, 10)}),
-        stage(1, "medium/normal", {"medium/normal": (65, 25, 10)}),  # +5 points: below the rise that counts
+        stage(0, "medium/random", {"medium/random": (70, 20, 10)}),
+        stage(1, "medium/random", {"medium/random": (65, 25, 10)}),  # +5 points: below the rise that counts
     )
     assert plan_curriculum(steady).verdict == "hold"
 
@@ -130,10 +130,11 @@ def test_once_the_path_is_done_the_weakest_target_cell_is_trained():
     assert any("The path is done (high/random mastered)" in line for line in plan.lines)
 
 
-def test_the_path_is_density_first_and_ends_on_the_target_task():
+def test_the_path_is_density_first_and_trains_the_target_task_after_its_first_cell():
     assert PROGRESSION[0] == "empty/normal" and PROGRESSION[-1] == "high/random"
     densities = [c.split("/")[0] for c in PROGRESSION]
     assert densities == sorted(densities, key=["empty", "low", "medium", "high"].index)
+    assert set(PROGRESSION[1:]) <= set(TARGET_MIX)  # every cell after the easiest is a cell of the final task
 
 
 def test_the_offline_team_proposes_the_plan_with_its_rehearsal_and_says_why():
@@ -149,11 +150,11 @@ def test_the_offline_team_proposes_the_plan_with_its_rehearsal_and_says_why():
         reward_due=False,
     )
     draft = plan_proposal(ctx, OfflineTeam())
-    assert draft.cell == "low/normal" and draft.rehearsal["share"] == REHEARSAL_SHARE
-    assert set(draft.rehearsal["cells"]) == {*TARGET_MIX, "empty/normal"}
+    assert draft.cell == "low/random" and draft.rehearsal["share"] == REHEARSAL_SHARE
+    assert set(draft.rehearsal["cells"]) == {*TARGET_MIX, "empty/normal"} - {"low/random"}  # not its own cell
     weights = dict(zip(draft.rehearsal["cells"], draft.rehearsal["weights"], strict=True))
     assert weights["empty/normal"] < weights["high/random"] == 1.0  # mastered vs unplayed
-    assert "Advance to low/normal" in draft.curriculum_rationale
+    assert "Advance to low/random" in draft.curriculum_rationale
     assert "empty/normal is mastered" in draft.curriculum_analysis
 
 
@@ -163,21 +164,21 @@ def test_a_stage_that_masters_its_cell_advances_even_if_older_stages_drag_the_wi
         stage(1, "empty/normal", {"empty/normal": (95, 5, 0)}),
     )
     assert evidence(m.stages)["empty/normal"].lower < MASTERED_AT  # pooled: 67% of 200
-    assert (plan_curriculum(m).verdict, plan_curriculum(m).cell) == ("advance", "low/normal")
+    assert (plan_curriculum(m).verdict, plan_curriculum(m).cell) == ("advance", "low/random")
 
 
 def test_a_plateau_moves_on_after_three_stages_without_gain():
-    flat = [stage(i, "high/normal", {"high/normal": (60 + i, 40 - i, 0)}) for i in range(3)]
+    flat = [stage(i, "medium/random", {"medium/random": (60 + i, 40 - i, 0)}) for i in range(3)]
     plan = plan_curriculum(memory(*flat))
     assert (plan.verdict, plan.cell) == ("advance", "high/random")
-    assert any("high/normal has plateaued: success 60% -> 62% over its last 3 stages" in line for line in plan.lines)
-    rising = [stage(i, "high/normal", {"high/normal": (50 + 10 * i, 50 - 10 * i, 0)}) for i in range(3)]
+    assert any("medium/random has plateaued: success 60% -> 62% over its last 3 stages" in line for line in plan.lines)
+    rising = [stage(i, "medium/random", {"medium/random": (50 + 10 * i, 50 - 10 * i, 0)}) for i in range(3)]
     assert plan_curriculum(memory(*rising)).verdict == "hold"  # still improving: more of it helps
 
 
 def test_no_second_step_back_in_a_row():
     m = memory(
-        stage(0, "medium/normal", {"medium/normal": (20, 80, 0)}),  # stepped back to low/random after this
+        stage(0, "medium/random", {"medium/random": (20, 80, 0)}),  # stepped back to low/random after this
         stage(1, "low/random", {"low/random": (20, 80, 0)}),
     )
     plan = plan_curriculum(m)
@@ -194,15 +195,15 @@ def test_review_repicks_the_weakest_target_cell_every_stage():
 
 def test_a_handful_of_episodes_never_masters_a_cell():
     # five eps-picked successes on high/random: a high rate, too few episodes
-    plan = plan_curriculum(memory(stage(0, "high/normal", {"high/normal": (95, 5, 0), "high/random": (5, 0, 0)})))
+    plan = plan_curriculum(memory(stage(0, "medium/random", {"medium/random": (95, 5, 0), "high/random": (5, 0, 0)})))
     assert (plan.verdict, plan.cell) == ("advance", "high/random")  # not "review": the path is not done
 
 
 def test_an_off_path_cell_leads_to_its_densitys_first_path_cell():
     plan = plan_curriculum(memory(stage(0, "low/aggressive", {"low/aggressive": (95, 5, 0)})))
-    assert (plan.verdict, plan.cell) == ("advance", "low/normal")
-    plan = plan_curriculum(memory(stage(0, "high/aggressive", {"high/aggressive": (95, 5, 0)})))
-    assert (plan.verdict, plan.cell) == ("advance", "high/normal")  # not "the path is done"
+    assert (plan.verdict, plan.cell) == ("advance", "low/random")
+    plan = plan_curriculum(memory(stage(0, "high/normal", {"high/normal": (95, 5, 0)})))
+    assert (plan.verdict, plan.cell) == ("advance", "high/random")  # not "the path is done"
     plan = plan_curriculum(memory(stage(0, "medium/defensive", {"medium/defensive": (10, 90, 0)})))
     assert (plan.verdict, plan.cell) == ("step_back", "low/random")
 
@@ -211,6 +212,6 @@ def test_a_reviewer_asks_easier_or_harder_from_any_cell():
     from learningflow.agents.offline import requested_cell
 
     m = memory(stage(0, "medium/defensive", {"medium/defensive": (50, 50, 0)}))
-    assert (requested_cell(m, "easier"), requested_cell(m, "harder")) == ("low/random", "medium/normal")
+    assert (requested_cell(m, "easier"), requested_cell(m, "harder")) == ("low/random", "medium/random")
     top = memory(stage(0, "high/random", {"high/random": (50, 50, 0)}))
     assert requested_cell(top, "harder") == "high/random" and requested_cell(top, "same") == "high/random"

@@ -18,8 +18,8 @@ from learningflow.sim.scenarios import default_reward_code
 
 STAGES, EPISODES, SEED = 4, 75, 0
 # training success % per stage of this loop (merging, highway controller), measured when the rules were last changed
-# cells: empty/normal, empty/normal, low/normal, low/random (rehearsal share 0.5, weighted by what is left to learn)
-RECORDED = [60.0, 93.3, 84.0, 82.7]
+# cells: empty/normal, empty/normal, low/random, medium/random (rehearsal share 0.5, weighted by what is left to learn)
+RECORDED = [60.0, 93.3, 84.0, 93.3]
 BAND = 15.0  # points either side: the machine's float order and library versions may shift a stage this much
 
 

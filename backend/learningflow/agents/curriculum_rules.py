@@ -38,14 +38,12 @@ REHEARSAL_SHARE = 0.5  # share of the non-eps episodes replaying the rehearsal c
 RECENT_MASTERED = 2  # mastered path cells rehearsed beside the target mix
 REHEARSAL_FLOOR = 0.1  # least weight of a rehearsed cell (a mastered cell is still replayed, against forgetting)
 
-# Easy-to-hard path: density first, each density first with normal drivers, then the random mix.
+# Easy-to-hard path: the empty road with normal drivers, then the target mix's cells by density (the final task's
+# own cells, so the path itself trains the target task and reaches high density after three cells, not six).
 PROGRESSION = [
     "empty/normal",
-    "low/normal",
     "low/random",
-    "medium/normal",
     "medium/random",
-    "high/normal",
     "high/random",
 ]
 TARGET_MIX = [c.key for c in target_mix()]
