@@ -168,12 +168,29 @@ def test_a_stage_that_masters_its_cell_advances_even_if_older_stages_drag_the_wi
 
 
 def test_a_plateau_moves_on_after_three_stages_without_gain():
-    flat = [stage(i, "medium/random", {"medium/random": (60 + i, 40 - i, 0)}) for i in range(3)]
+    flat = [stage(i, "medium/random", {"medium/random": (60 + i, 10, 30 - i)}) for i in range(3)]
     plan = plan_curriculum(memory(*flat))
     assert (plan.verdict, plan.cell) == ("advance", "high/random")
     assert any("medium/random has plateaued: success 60% -> 62% over its last 3 stages" in line for line in plan.lines)
-    rising = [stage(i, "medium/random", {"medium/random": (50 + 10 * i, 50 - 10 * i, 0)}) for i in range(3)]
+    rising = [stage(i, "medium/random", {"medium/random": (50 + 10 * i, 25 - 5 * i, 25 - 5 * i)}) for i in range(3)]
     assert plan_curriculum(memory(*rising)).verdict == "hold"  # still improving: more of it helps
+
+
+def test_collisions_persisting_on_a_cell_step_back_instead_of_moving_on():
+    # the stuck policy of merging_hard seed 1: medium/random at 49-63% success, the rest collisions, stage after stage
+    stuck = [stage(i, "medium/random", {"medium/random": (s, 100 - s, 0)}) for i, s in enumerate((49, 52, 63))]
+    plan = plan_curriculum(memory(*stuck))
+    assert (plan.verdict, plan.cell) == ("step_back", "low/random")
+    assert any(
+        "Collisions on medium/random stayed above 30% on each of its last 3 stages (51%, 48%, 37%)" in line
+        and "step back to low/random" in line
+        for line in plan.lines
+    )
+    assert plan_curriculum(memory(*stuck[:2])).verdict == "hold"  # two stages are not yet a window
+    dipped = [*stuck[:2], stage(2, "medium/random", {"medium/random": (72, 28, 0)})]
+    assert plan_curriculum(memory(*dipped)).verdict == "hold"  # one stage at or below 30% breaks the run
+    mixed = [stage(0, "low/random", {"low/random": (40, 60, 0)}), *stuck[1:]]
+    assert plan_curriculum(memory(*mixed)).verdict == "hold"  # the window's stages must all have trained the cell
 
 
 def test_no_second_step_back_in_a_row():

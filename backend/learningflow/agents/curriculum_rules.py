@@ -8,10 +8,12 @@ Every rule is stated with its numbers in `CurriculumPlan.lines`, which the analy
   rate from few episodes needs to be higher than one from many;
 - advance to the first cell further along the path that is not mastered (cells the rehearsal already proved are
   skipped); once the last cell has been mastered, train the weakest target-mix cell, re-picked every stage;
-- step back when success is below STEP_BACK_AT with collisions dominating, or when collisions on the cell rose by
-  COLLISION_RISE or more since the previous stage on it, but never twice in a row (no sliding down the path);
+- step back when success is below STEP_BACK_AT with collisions dominating, when collisions on the cell rose by
+  COLLISION_RISE or more since the previous stage on it, or when they stayed above PERSISTENT_COLLISION on each of
+  its last WINDOW stages (more of the cell is not teaching the policy to avoid traffic: it learns that with fewer
+  crashes a step back), but never twice in a row (no sliding down the path);
 - move on after PLATEAU_STAGES stages on one cell that gained less than PLATEAU_GAIN success: more of the same
-  cell is not helping, and the budget is better spent further along;
+  cell is not helping, and the budget is better spent further along (collisions persisting step back instead);
 - rehearse REHEARSAL_SHARE of the non-eps episodes on the target mix and the cells mastered most recently, so the
   final task is seen from the start and what was learnt is not forgotten; each rehearsed cell is weighted by what
   is left to learn on it (1 - its success lower bound on the window, at least REHEARSAL_FLOOR; unplayed: 1), so
@@ -32,6 +34,7 @@ MASTERED_AT = 0.75  # Wilson lower bound of success at which a cell counts as ma
 MIN_EPISODES = 20  # ... on at least this many episodes (a handful of eps picks proves nothing)
 STEP_BACK_AT = 0.3  # success below which (collisions dominating) the policy steps back
 COLLISION_RISE = 0.10  # collision-rate rise on the same cell, stage to stage, that steps back
+PERSISTENT_COLLISION = 0.3  # collision rate which, exceeded on each of a cell's last WINDOW stages, steps back
 PLATEAU_STAGES = 3  # stages held on one cell after which a plateau moves on
 PLATEAU_GAIN = 0.05  # success gain over those stages below which the cell has plateaued
 REHEARSAL_SHARE = 0.5  # share of the non-eps episodes replaying the rehearsal cells (the most Rehearsal allows)
@@ -167,6 +170,16 @@ def _collision_rise(stages: list[StageSummary], cell: str) -> tuple[float, float
     return (before, now) if now - before >= COLLISION_RISE else None
 
 
+def _persistent_collisions(stages: list[StageSummary], cell: str) -> list[float] | None:
+    """Collision rates on `cell` in the last WINDOW stages, when they all trained it and each exceeded
+    PERSISTENT_COLLISION."""
+    last = stages[-WINDOW:]
+    if len(last) < WINDOW or any(s.cell != cell for s in last):
+        return None
+    rates = [s.rates_by_cell.get(cell, s.rates)["collision"] for s in last]
+    return rates if min(rates) > PERSISTENT_COLLISION else None
+
+
 def _plateau(stages: list[StageSummary], cell: str) -> tuple[float, float] | None:
     """Success on `cell` at the start and end of its last PLATEAU_STAGES stages, when they are the latest stages
     and gained less than PLATEAU_GAIN."""
@@ -199,6 +212,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
         f"Evidence over the last {min(WINDOW, len(stages))} stage(s): " + "; ".join(e.words() for e in ev.values())
     ]
     rise = _collision_rise(stages, current)
+    persisting = _persistent_collisions(stages, current)
     mastered = mastered_cells(stages)
     mastered_path = ever_mastered(stages)
     path_done = PROGRESSION[-1] in mastered_path
@@ -215,6 +229,14 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
         lines.append(
             f"Collisions on {current} rose from {100 * rise[0]:.0f}% to {100 * rise[1]:.0f}% since its previous "
             f"stage (a rise of {100 * COLLISION_RISE:.0f} points or more): step back to {cell}."
+        )
+    elif persisting and current not in mastered and pos > 0 and not again:
+        verdict, cell = "step_back", behind
+        shown = ", ".join(f"{100 * r:.0f}%" for r in persisting)
+        lines.append(
+            f"Collisions on {current} stayed above {100 * PERSISTENT_COLLISION:.0f}% on each of its last {WINDOW} "
+            f"stages ({shown}): more of it is not teaching the policy to avoid traffic; step back to {cell}, where "
+            "it learns that with fewer crashes."
         )
     elif path_done:
         verdict, cell = "review", _weakest_target(ev)
@@ -240,7 +262,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
     else:
         verdict, cell = "hold", current
-        suppressed = again and pos > 0 and (failing or (rise and current not in mastered))
+        suppressed = again and pos > 0 and (failing or ((rise or persisting) and current not in mastered))
         why = " (the last stage stepped back: no second step back in a row)" if suppressed else ""
         lines.append(
             f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
