@@ -10,8 +10,8 @@ Every rule is stated with its numbers in `CurriculumPlan.lines`, which the analy
   skipped); once the last cell has been mastered, train the weakest target-mix cell, re-picked every stage;
 - step back when success is below STEP_BACK_AT with collisions dominating, when collisions on the cell rose by
   COLLISION_RISE or more since the previous stage on it, or when they stayed above PERSISTENT_COLLISION on each of
-  its last WINDOW stages (more of the cell is not teaching the policy to avoid traffic: it learns that with fewer
-  crashes a step back), but never twice in a row (no sliding down the path);
+  its last WINDOW stages (more of the cell is not teaching the policy to avoid traffic; the cell before, where it
+  crashes less, can), but never twice in a row (no sliding down the path);
 - move on after PLATEAU_STAGES stages on one cell that gained less than PLATEAU_GAIN success: more of the same
   cell is not helping, and the budget is better spent further along (collisions persisting step back instead);
 - rehearse REHEARSAL_SHARE of the non-eps episodes on the target mix and the cells mastered most recently, so the
@@ -236,7 +236,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
         lines.append(
             f"Collisions on {current} stayed above {100 * PERSISTENT_COLLISION:.0f}% on each of its last {WINDOW} "
             f"stages ({shown}): more of it is not teaching the policy to avoid traffic; step back to {cell}, where "
-            "it learns that with fewer crashes."
+            "it can learn that with fewer crashes."
         )
     elif path_done:
         verdict, cell = "review", _weakest_target(ev)
