@@ -161,32 +161,41 @@ def rehearsal_for(cell: str, mastered_path: list[str], ev: dict[str, CellEvidenc
     return rehearsal, words
 
 
+def _rate(stage: StageSummary, cell: str, outcome: str) -> float:
+    """A stage's rate of `outcome` on `cell` (summaries without per-cell rates: the stage's)."""
+    return stage.rates_by_cell.get(cell, stage.rates)[outcome]
+
+
+def _latest_on(stages: list[StageSummary], cell: str, n: int) -> list[StageSummary] | None:
+    """The last `n` stages, when there are `n` and every one of them trained `cell`."""
+    last = stages[-n:]
+    return last if len(last) == n and all(s.cell == cell for s in last) else None
+
+
 def _collision_rise(stages: list[StageSummary], cell: str) -> tuple[float, float] | None:
     """Collision rate on `cell` in the last two stages that trained it, when it rose by COLLISION_RISE or more."""
     on_cell = [s for s in stages if s.cell == cell][-2:]
     if len(on_cell) < 2 or stages[-1] is not on_cell[-1]:
         return None
-    before, now = (s.rates_by_cell.get(cell, s.rates)["collision"] for s in on_cell)
+    before, now = (_rate(s, cell, "collision") for s in on_cell)
     return (before, now) if now - before >= COLLISION_RISE else None
 
 
 def _persistent_collisions(stages: list[StageSummary], cell: str) -> list[float] | None:
     """Collision rates on `cell` in the last WINDOW stages, when they all trained it and each exceeded
     PERSISTENT_COLLISION."""
-    last = stages[-WINDOW:]
-    if len(last) < WINDOW or any(s.cell != cell for s in last):
-        return None
-    rates = [s.rates_by_cell.get(cell, s.rates)["collision"] for s in last]
-    return rates if min(rates) > PERSISTENT_COLLISION else None
+    last = _latest_on(stages, cell, WINDOW)
+    rates = [_rate(s, cell, "collision") for s in last or []]
+    return rates if rates and min(rates) > PERSISTENT_COLLISION else None
 
 
 def _plateau(stages: list[StageSummary], cell: str) -> tuple[float, float] | None:
     """Success on `cell` at the start and end of its last PLATEAU_STAGES stages, when they are the latest stages
     and gained less than PLATEAU_GAIN."""
-    last = stages[-PLATEAU_STAGES:]
-    if len(last) < PLATEAU_STAGES or any(s.cell != cell for s in last):
+    last = _latest_on(stages, cell, PLATEAU_STAGES)
+    if last is None:
         return None
-    first, now = (s.rates_by_cell.get(cell, s.rates)["success"] for s in (last[0], last[-1]))
+    first, now = (_rate(s, cell, "success") for s in (last[0], last[-1]))
     return (first, now) if now - first < PLATEAU_GAIN else None
 
 
@@ -219,25 +228,27 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
     again = not path_done and _stepped_back(stages)  # the last move was a step back: hold, not slide further down
     plateau = _plateau(stages, current)
     failing = cur.success < STEP_BACK_AT and cur.collision >= cur.timeout
-    if failing and pos > 0 and not again:
-        verdict, cell = "step_back", behind
-        lines.append(
-            f"Success on {current} is below {100 * STEP_BACK_AT:.0f}% with collisions dominating: step back to {cell}."
+    step_back = []  # why the policy should step back, in order of precedence (the first one is said)
+    if failing:
+        step_back.append(
+            f"Success on {current} is below {100 * STEP_BACK_AT:.0f}% with collisions dominating: step back to "
+            f"{behind}."
         )
-    elif rise and current not in mastered and pos > 0 and not again:
-        verdict, cell = "step_back", behind
-        lines.append(
+    if rise and current not in mastered:
+        step_back.append(
             f"Collisions on {current} rose from {100 * rise[0]:.0f}% to {100 * rise[1]:.0f}% since its previous "
-            f"stage (a rise of {100 * COLLISION_RISE:.0f} points or more): step back to {cell}."
+            f"stage (a rise of {100 * COLLISION_RISE:.0f} points or more): step back to {behind}."
         )
-    elif persisting and current not in mastered and pos > 0 and not again:
-        verdict, cell = "step_back", behind
+    if persisting and current not in mastered:
         shown = ", ".join(f"{100 * r:.0f}%" for r in persisting)
-        lines.append(
+        step_back.append(
             f"Collisions on {current} stayed above {100 * PERSISTENT_COLLISION:.0f}% on each of its last {WINDOW} "
-            f"stages ({shown}): more of it is not teaching the policy to avoid traffic; step back to {cell}, where "
-            "it can learn that with fewer crashes."
+            f"stages ({shown}): more of it is not teaching the policy to avoid traffic; step back to {behind}, "
+            "where it can learn that with fewer crashes."
         )
+    if step_back and pos > 0 and not again:
+        verdict, cell = "step_back", behind
+        lines.append(step_back[0])
     elif path_done:
         verdict, cell = "review", _weakest_target(ev)
         lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
@@ -262,7 +273,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
     else:
         verdict, cell = "hold", current
-        suppressed = again and pos > 0 and (failing or ((rise or persisting) and current not in mastered))
+        suppressed = again and pos > 0 and bool(step_back)
         why = " (the last stage stepped back: no second step back in a row)" if suppressed else ""
         lines.append(
             f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
