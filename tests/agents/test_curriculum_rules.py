@@ -203,6 +203,24 @@ def test_no_second_step_back_in_a_row():
     assert any("no second step back in a row" in line for line in plan.lines)
 
 
+def test_no_second_step_back_in_a_row_once_the_path_is_done_but_a_review_pick_is_no_step_back():
+    done = stage(0, "high/random", {"high/random": (95, 5, 0), "low/random": (20, 0, 0), "empty/random": (20, 0, 0)})
+    crashing = stage(1, "high/random", {"high/random": (40, 55, 5)})  # collisions 5% -> 55%
+    assert (plan_curriculum(memory(done, crashing)).verdict, plan_curriculum(memory(done, crashing)).cell) == (
+        "step_back",
+        "medium/random",
+    )
+    failing_behind = stage(2, "medium/random", {"medium/random": (20, 80, 0)})
+    plan = plan_curriculum(memory(done, crashing, failing_behind))
+    assert (plan.verdict, plan.cell) == ("review", "medium/random")  # the weakest target cell, not low/random
+    assert any("step back to low/random, but the last stage stepped back already" in line for line in plan.lines)
+    # the review picked medium/random (the weakest target cell): a move down the path, but not a step back
+    assert plan_curriculum(memory(done)).verdict == "review" and plan_curriculum(memory(done)).cell == "medium/random"
+    failing_after_review = stage(1, "medium/random", {"medium/random": (20, 80, 0)})
+    plan = plan_curriculum(memory(done, failing_after_review))
+    assert (plan.verdict, plan.cell) == ("step_back", "low/random")
+
+
 def test_review_repicks_the_weakest_target_cell_every_stage():
     mastered_final = stage(0, "high/random", {"high/random": (95, 5, 0), "low/random": (20, 0, 0)})
     weak_medium = stage(1, "medium/random", {"medium/random": (30, 20, 0), "empty/random": (20, 0, 0)})

@@ -11,7 +11,8 @@ Every rule is stated with its numbers in `CurriculumPlan.lines`, which the analy
 - step back when success is below STEP_BACK_AT with collisions dominating, when collisions on the cell rose by
   COLLISION_RISE or more since the previous stage on it, or when they stayed above PERSISTENT_COLLISION on each of
   its last WINDOW stages (more of the cell is not teaching the policy to avoid traffic; the cell before, where it
-  crashes less, can), but never twice in a row (no sliding down the path);
+  crashes less, can), but never twice in a row (no sliding down the path; whether the last stage was a step back
+  is the rules' own verdict, replayed from the memory, so a review pick of an easier cell is not one);
 - move on after PLATEAU_STAGES stages on one cell that gained less than PLATEAU_GAIN success: more of the same
   cell is not helping, and the budget is better spent further along (collisions persisting step back instead);
 - rehearse REHEARSAL_SHARE of the non-eps episodes on the target mix and the cells mastered most recently, so the
@@ -199,14 +200,23 @@ def _plateau(stages: list[StageSummary], cell: str) -> tuple[float, float] | Non
     return (first, now) if now - first < PLATEAU_GAIN else None
 
 
-def _stepped_back(stages: list[StageSummary]) -> bool:
-    """Whether the last stage's cell came from a step back (it lies before the cell of the stage before it)."""
-    return len(stages) >= 2 and position(stages[-1].cell) < position(stages[-2].cell)
-
-
 def plan_curriculum(memory: Memory) -> CurriculumPlan:
-    """The next stage's cell and rehearsal from the memory's last WINDOW stages (see the module docstring)."""
+    """The next stage's cell and rehearsal from the memory's last WINDOW stages (see the module docstring).
+
+    Whether the last stage was a step back is the rules' own verdict on the stages before it, replayed stage by
+    stage from the same memory: a move to an easier cell that was no step back (a review pick, a reviewer's
+    choice) does not stop the next one.
+    """
     stages = memory.stages
+    stepped = False
+    for k in range(1, len(stages)):
+        earlier = _plan(stages[:k], stepped)
+        stepped = earlier.verdict == "step_back" and stages[k].cell == earlier.cell
+    return _plan(stages, stepped)
+
+
+def _plan(stages: list[StageSummary], stepped_back: bool) -> CurriculumPlan:
+    """The plan after `stages`, given whether the last of them trained a step back of these rules."""
     if not stages:
         rehearsal, words = rehearsal_for(PROGRESSION[0], [], {})
         return CurriculumPlan(
@@ -225,7 +235,7 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
     mastered = mastered_cells(stages)
     mastered_path = ever_mastered(stages)
     path_done = PROGRESSION[-1] in mastered_path
-    again = not path_done and _stepped_back(stages)  # the last move was a step back: hold, not slide further down
+    again = stepped_back  # the last move was a step back: hold, not slide further down
     plateau = _plateau(stages, current)
     failing = cur.success < STEP_BACK_AT and cur.collision >= cur.timeout
     step_back = []  # why the policy should step back, in order of precedence (the first one is said)
@@ -246,6 +256,8 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             f"stages ({shown}): more of it is not teaching the policy to avoid traffic; step back to {behind}, "
             "where it can learn that with fewer crashes."
         )
+    if step_back and pos > 0 and again:
+        lines.append(f"{step_back[0][:-1]}, but the last stage stepped back already: no second step back in a row.")
     if step_back and pos > 0 and not again:
         verdict, cell = "step_back", behind
         lines.append(step_back[0])
@@ -273,11 +285,9 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
             lines.append(f"The path is done ({PROGRESSION[-1]} mastered): train the weakest target-mix cell, {cell}.")
     else:
         verdict, cell = "hold", current
-        suppressed = again and pos > 0 and bool(step_back)
-        why = " (the last stage stepped back: no second step back in a row)" if suppressed else ""
         lines.append(
             f"{current} is not mastered yet (success lower bound {100 * cur.lower:.0f}% < {100 * MASTERED_AT:.0f}%): "
-            f"hold it{why}."
+            "hold it."
         )
     rehearsal, words = rehearsal_for(cell, mastered_path, ev)
     return CurriculumPlan(verdict, cell, rehearsal, [*lines, words])
