@@ -208,15 +208,17 @@ def plan_curriculum(memory: Memory) -> CurriculumPlan:
     choice) does not stop the next one.
     """
     stages = memory.stages
-    stepped = False
+    stepped, seen = False, set()  # seen: cells mastered after some stage so far (`ever_mastered`, kept as it grows)
     for k in range(1, len(stages)):
-        earlier = _plan(stages[:k], stepped)
+        seen |= mastered_cells(stages[:k])
+        earlier = _plan(stages[:k], stepped, seen)
         stepped = earlier.verdict == "step_back" and stages[k].cell == earlier.cell
-    return _plan(stages, stepped)
+    return _plan(stages, stepped, seen | mastered_cells(stages))
 
 
-def _plan(stages: list[StageSummary], stepped_back: bool) -> CurriculumPlan:
-    """The plan after `stages`, given whether the last of them trained a step back of these rules."""
+def _plan(stages: list[StageSummary], stepped_back: bool, seen: set[str]) -> CurriculumPlan:
+    """The plan after `stages`, given whether the last of them trained a step back of these rules and the cells
+    mastered after any of them."""
     if not stages:
         rehearsal, words = rehearsal_for(PROGRESSION[0], [], {})
         return CurriculumPlan(
@@ -233,7 +235,7 @@ def _plan(stages: list[StageSummary], stepped_back: bool) -> CurriculumPlan:
     rise = _collision_rise(stages, current)
     persisting = _persistent_collisions(stages, current)
     mastered = mastered_cells(stages)
-    mastered_path = ever_mastered(stages)
+    mastered_path = [c for c in PROGRESSION if c in seen]  # ever_mastered(stages), without judging every prefix again
     path_done = PROGRESSION[-1] in mastered_path
     again = stepped_back  # the last move was a step back: hold, not slide further down
     plateau = _plateau(stages, current)
