@@ -237,7 +237,6 @@ def _plan(stages: list[StageSummary], stepped_back: bool, seen: set[str]) -> Cur
     mastered = mastered_cells(stages)
     mastered_path = [c for c in PROGRESSION if c in seen]  # ever_mastered(stages), without judging every prefix again
     path_done = PROGRESSION[-1] in mastered_path
-    again = stepped_back  # the last move was a step back: hold, not slide further down
     plateau = _plateau(stages, current)
     failing = cur.success < STEP_BACK_AT and cur.collision >= cur.timeout
     step_back = []  # why the policy should step back, in order of precedence (the first one is said)
@@ -258,9 +257,9 @@ def _plan(stages: list[StageSummary], stepped_back: bool, seen: set[str]) -> Cur
             f"stages ({shown}): more of it is not teaching the policy to avoid traffic; step back to {behind}, "
             "where it can learn that with fewer crashes."
         )
-    if step_back and pos > 0 and again:
+    if step_back and pos > 0 and stepped_back:  # hold, not slide further down the path
         lines.append(f"{step_back[0][:-1]}, but the last stage stepped back already: no second step back in a row.")
-    if step_back and pos > 0 and not again:
+    if step_back and pos > 0 and not stepped_back:
         verdict, cell = "step_back", behind
         lines.append(step_back[0])
     elif path_done:
