@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 from learningflow.rl.algorithms import build_model
@@ -90,3 +93,17 @@ def test_configure_torch_skips_distribution_checks_without_changing_a_sample(env
         torch.distributions.Distribution.set_default_validate_args(before)
     (a1, v1, lp1), (a2, v2, lp2) = draws
     assert torch.equal(a1, a2) and torch.equal(v1, v2) and torch.equal(lp1, lp2)
+
+
+def test_configure_torch_turns_on_deterministic_algorithms_without_importing_the_compiler():
+    """In a fresh process (the flag is process-wide): the eager flag is on, and torch._inductor, which only
+    torch.compile reads and which costs seconds to import, stays unimported."""
+    probe = (
+        "import sys, torch\n"
+        "from learningflow.rl.torch_setup import configure_torch\n"
+        "assert not torch.are_deterministic_algorithms_enabled()\n"
+        "configure_torch(deterministic=True)\n"
+        "print(torch.are_deterministic_algorithms_enabled(), 'torch._inductor' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True).stdout
+    assert out.split() == ["True", "False"]

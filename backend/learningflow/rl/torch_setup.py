@@ -14,4 +14,7 @@ def configure_torch(*, deterministic: bool = False) -> None:
     torch.set_num_threads(1)
     torch.distributions.Distribution.set_default_validate_args(False)
     if deterministic:
-        torch.use_deterministic_algorithms(True)
+        # The eager flag torch.use_deterministic_algorithms sets, without its other half: it also imports
+        # torch._inductor to set the compiler's flag, 2-3 s in every process that trains, and nothing here
+        # compiles a model (no torch.compile), so that flag would never be read.
+        torch._C._set_deterministic_algorithms(True)
