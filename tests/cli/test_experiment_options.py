@@ -15,6 +15,18 @@ def test_budgets_and_select_last_reach_the_spec():
     assert spec.budgets == [500, 1000, 2000] and spec.selection.last == 5  # the total is always a budget
 
 
+def test_validation_episodes_alone_keep_the_experiments_k():
+    """`--validation-episodes` without `--select-last` (or an API body with only `episodes`) changes the
+    validation, not the rule: the experiments' K stays, where Selection's own default (1) would switch it off."""
+    body = spec_from_options({"seeds": "2", "validation_episodes": 25})
+    assert body == {"seeds": [0, 1], "selection": {"episodes": 25}}
+    assert ExperimentCreate(**body).selection.model_dump(include={"last", "episodes"}) == {"last": 3, "episodes": 25}
+    both = ExperimentCreate(**spec_from_options({"seeds": "2", "select_last": 5, "validation_episodes": 25}))
+    assert (both.selection.last, both.selection.episodes) == (5, 25)
+    with pytest.raises(ValueError, match="selection.episodes"):
+        ExperimentCreate(**spec_from_options({"seeds": "2", "validation_episodes": 0}))
+
+
 def test_left_out_options_take_the_experiment_defaults():
     spec = ExperimentCreate(**spec_from_options({"seeds": "3", "episodes": 1500}))
     assert spec.budgets == [500, 1000, 1500] and spec.selection.last == 3 and spec.reward_candidates == 2

@@ -27,6 +27,7 @@ from learningflow.cli.experiment_view import (
     SeedsOpt,
     SelectLastOpt,
     StageOpt,
+    ValidationEpisodesOpt,
     follow_experiment,
     print_experiment,
     spec_from_options,
@@ -92,6 +93,7 @@ def start(
     name: NameOpt = None,
     budgets: BudgetsOpt = None,
     select_last: SelectLastOpt = None,
+    validation_episodes: ValidationEpisodesOpt = None,
     n_envs: NEnvsOpt = None,
     local: Annotated[
         int,

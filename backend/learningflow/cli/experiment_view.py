@@ -49,6 +49,13 @@ SelectLastOpt = Annotated[
         "1: the latest checkpoint)."
     ),
 ]
+ValidationEpisodesOpt = Annotated[
+    int | None,
+    typer.Option(
+        help="Validation episodes per density each checkpoint of --select-last is scored on (default 10; more "
+        "makes the choice less noisy and the evaluation longer)."
+    ),
+]
 
 NEnvsOpt = Annotated[
     int | None,
@@ -85,7 +92,8 @@ def _names(text: str | None) -> list[str] | None:
 
 
 GRID_OPTIONS = ("preset", "seeds", "episodes", "stage_episodes", "reward_interval", "scenarios", "methods")
-GRID_OPTIONS += ("algorithms", "eval_episodes", "eval_seed", "review", "name", "budgets", "select_last", "n_envs")
+GRID_OPTIONS += ("algorithms", "eval_episodes", "eval_seed", "review", "name", "budgets", "n_envs")
+GRID_OPTIONS += ("select_last", "validation_episodes")
 
 
 def spec_from_options(options: dict) -> dict:
@@ -100,8 +108,9 @@ def spec_from_options(options: dict) -> dict:
         body["seeds"] = parse_seeds(body["seeds"])
     if "budgets" in body:
         body["budgets"] = parse_budgets(body["budgets"])
-    if "select_last" in body:
-        body["selection"] = {"last": body.pop("select_last")}
+    selection = {k: body.pop(o) for k, o in (("last", "select_last"), ("episodes", "validation_episodes")) if o in body}
+    if selection:
+        body["selection"] = selection
     return body
 
 

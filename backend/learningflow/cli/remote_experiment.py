@@ -24,6 +24,7 @@ from learningflow.cli.experiment_view import (
     SeedsOpt,
     SelectLastOpt,
     StageOpt,
+    ValidationEpisodesOpt,
     follow_experiment,
     print_experiment,
     spec_from_options,
@@ -53,6 +54,7 @@ def experiment_start(
     name: NameOpt = None,
     budgets: BudgetsOpt = None,
     select_last: SelectLastOpt = None,
+    validation_episodes: ValidationEpisodesOpt = None,
     n_envs: NEnvsOpt = None,
     follow: Annotated[bool, typer.Option(help="Show a progress bar until it is done (Ctrl-C detaches).")] = True,
 ) -> None:

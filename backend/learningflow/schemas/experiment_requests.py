@@ -74,6 +74,13 @@ class ExperimentCreate(RequestBody):
     )
     n_envs: NEnvs = Field(default_factory=default_n_envs)
 
+    @field_validator("selection", mode="before")
+    @classmethod
+    def _selection_defaults(cls, value):
+        """A partial selection keeps the experiments' K for what it leaves out (Selection's own default, 1,
+        would switch the choice off), so `{"episodes": 25}` only changes the validation episodes."""
+        return {"last": EXPERIMENT_SELECT_LAST, **value} if isinstance(value, dict) else value
+
     @field_validator("seeds")
     @classmethod
     def _distinct_seeds(cls, seeds: list[int]) -> list[int]:
