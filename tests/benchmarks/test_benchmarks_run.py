@@ -53,3 +53,11 @@ def test_benchmark_prints_its_figures_as_json(name, tmp_path):
     figures = json.loads(done.stdout.strip().splitlines()[-1])
     assert KEYS[name] <= set(figures), sorted(figures)
     assert all(not isinstance(v, dict | list) for v in figures.values())  # one flat object
+
+
+def test_the_aggregation_figure_builds_the_tables_of_synthetic_runs():
+    """Fast, so the synthetic runs of `bench experiment` keep up with RunResult (its budgets field once took the
+    curve positionally, and only the slow benchmark run noticed)."""
+    from learningflow.cli.bench_experiment import aggregate_ms
+
+    assert aggregate_ms(runs=40, repeats=1) > 0

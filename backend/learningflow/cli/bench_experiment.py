@@ -83,7 +83,11 @@ def aggregate_ms(runs: int = 1000, repeats: int = 5) -> float:
             collision = rng.uniform(0, 100 - success)
             cells[d] = {"success": success, "collision": collision, "timeout": 100 - success - collision}
         curve = [(100 * (b + 1), rng.uniform(0, 100)) for b in range(15)]
-        results.append(RunResult(i, f"r{i}", scenario, method, "ppo", seed, "done", "", cells, curve, 800))
+        results.append(
+            RunResult(
+                i, f"r{i}", scenario, method, "ppo", seed, "done", cells=cells, curve=curve, episodes_to_target=800
+            )
+        )
     best = float("inf")
     for _ in range(repeats):
         start = time.perf_counter()
