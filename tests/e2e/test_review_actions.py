@@ -117,6 +117,9 @@ def test_reject_needs_comment_replans_and_stale_proposal(browser, sqlite_stack):
     calls_table.locator("details.call summary").first.click()
     expect(calls_table.locator("details.call .call-text h4").first).to_have_text("Prompt")
     expect(calls_table.locator("details.call .call-text pre").first).not_to_be_empty()
+    # A live refresh (every run event triggers one) keeps an opened call open with its text.
+    page.evaluate("window.LFRunPage.refresh()")
+    expect(page.locator("#agent-calls details.call[open] .call-text h4").first).to_have_text("Prompt")
 
     # A second reviewer has the proposal open; the run is stopped meanwhile: the proposal goes stale.
     other = browser.new_page(viewport={"width": 1280, "height": 900})
@@ -128,6 +131,8 @@ def test_reject_needs_comment_replans_and_stale_proposal(browser, sqlite_stack):
     expect(page.locator("#run-state")).to_have_text("stopped", timeout=30_000)
     expect(page.locator("#stale-banner")).to_be_visible(timeout=30_000)
     expect(page.locator("#approve")).to_have_count(0)
+    expect(page.locator("#audit")).to_contain_text("stop")  # the refresh brought the new row ...
+    expect(page.locator("#agent-calls details.call[open] .call-text h4").first).to_have_text("Prompt")  # ... kept it
     other.reload()
     expect(other.locator("#stale-banner")).to_contain_text("stale")
     expect(other.locator("#proposal-status")).to_have_text("stale")

@@ -114,7 +114,15 @@
     for (const id of ["audit-box", "proposals-box", "calls-box", "evaluation-box", "preferences-box"]) {
       const fresh = doc.getElementById(id);
       const old = $(id);
-      if (fresh && old && fresh.innerHTML !== old.innerHTML) old.replaceWith(fresh);
+      if (!fresh || !old) continue;
+      // What the reader has opened (a call's prompt, an edit diff) stays open: compare with it carried over,
+      // then move the live node itself into the fresh box, so a fetch still in flight fills what is shown.
+      const opened = [...old.querySelectorAll("details[open][data-keep]")];
+      const twin = (box) => fresh.querySelector(`details[data-keep="${CSS.escape(box.dataset.keep)}"]`);
+      for (const box of opened) twin(box)?.replaceWith(box.cloneNode(true));
+      if (fresh.innerHTML === old.innerHTML) continue;
+      for (const box of opened) twin(box)?.replaceWith(box);
+      old.replaceWith(fresh);
     }
   }
 
