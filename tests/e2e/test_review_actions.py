@@ -208,3 +208,21 @@ def test_line_numbers_line_up_with_the_code_below_the_fold(browser, sqlite_stack
     offsets = page.evaluate(GUTTER_OFFSETS, "#editor")
     assert len(offsets) >= 20 and max(map(abs, offsets)) <= 1, offsets
     assert errors == []
+
+
+def test_a_draft_survives_a_live_refresh_that_does_not_change_the_proposal(browser, sqlite_stack):
+    """Another reviewer's policy change refreshes the page live; a half-typed rejection stays as it was."""
+    run_id = new_run(sqlite_stack)
+    page, errors = open_run(browser, sqlite_stack, run_id)
+    page.locator("#reject").click()
+    page.fill("#reject-comment", "half-typed: prefer")
+    # The same policy again (the proposal stays pending and its panel unchanged), recorded as a control event.
+    again = sqlite_stack.http.put(f"/api/runs/{run_id}/approval-mode", json={"approval_mode": "manual"})
+    assert again.status_code == 200
+    expect(page.locator("#audit")).to_contain_text("policy → manual")  # the live refresh arrived
+    expect(page.locator("#reject-panel")).to_be_visible()
+    expect(page.locator("#reject-comment")).to_have_value("half-typed: prefer")
+    # A change the panel shows still replaces it: paused, the proposal cannot be decided until resumed.
+    sqlite_stack.http.post(f"/api/runs/{run_id}/control", json={"action": "pause"}).raise_for_status()
+    expect(page.locator("#proposal-panel")).to_contain_text("resume it to decide", timeout=30_000)
+    assert errors == []

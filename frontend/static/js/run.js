@@ -93,6 +93,10 @@
     drawProgress();
   }
 
+  // The panel as the server last rendered it: the live one differs (the diff view, a draft comment or edit),
+  // so a refresh replaces it only when the server's rendering changed, never a reviewer's unsent work for nothing.
+  let panelHtml = $("proposal-panel").innerHTML;
+
   async function refreshProposal() {
     const res = await fetch(`/runs/${runId}/proposal-panel`).catch(() => null); // offline: the next event retries
     if (!res || !res.ok) return;
@@ -101,7 +105,8 @@
     const fresh = holder.querySelector("#proposal-panel");
     const old = $("proposal-panel");
     const focused = old.contains(document.activeElement) ? document.activeElement.id : null;
-    if (fresh.innerHTML === old.innerHTML) return;
+    if (fresh.innerHTML === panelHtml) return;
+    panelHtml = fresh.innerHTML;
     old.replaceWith(fresh);
     window.LFProposal.init({ onDecided: refreshProposal });
     if (focused && $(focused)) $(focused).focus();
