@@ -145,6 +145,24 @@ def test_bad_budgets_and_selections_say_what_to_fix(change, message):
         ExperimentCreate(**{**SPEC, "total_episodes": 6, **change})
 
 
+def test_an_experiment_is_refused_whole_when_one_of_its_runs_would_be():
+    from pydantic import ValidationError
+
+    # the validation seeds clear the experiment's scenario, not every scenario's, as a run's own check asks
+    bad = {**SPEC, "seeds": [278388], "selection": {"last": 6, "seed": 681, "episodes": 30}}
+    with pytest.raises(
+        ValidationError, match="the run merging vanilla ppo seed 278388 would be refused: selection.seed"
+    ):
+        ExperimentCreate(**bad)
+    runs = ExperimentCreate(**{**SPEC, "methods": ["vanilla", "learningflow"], "review": "manual"}).run_requests()
+    assert [(r.method, r.seed, r.approval_mode) for r in runs] == [
+        ("vanilla", 4, "auto"),
+        ("vanilla", 9, "auto"),
+        ("learningflow", 4, "manual"),
+        ("learningflow", 9, "manual"),
+    ]  # scenario-major, seeds innermost; a person reviews only what agents propose
+
+
 def test_default_budgets_are_the_papers_below_the_total():
     assert ExperimentCreate(**{**SPEC, "total_episodes": 1500}).budgets == [500, 1000, 1500]
     assert ExperimentCreate(**{**SPEC, "total_episodes": 1500, "stage_episodes": 600}).budgets == [1000, 1500]

@@ -9,49 +9,21 @@ from sqlmodel import col, select
 
 from learningflow import evaluations, events, runs
 from learningflow.queue import fan_out_evaluation
-from learningflow.rl.presets import get_preset
 from learningflow.runs.planning import new_run
-from learningflow.schemas import ExperimentCreate, RunCreate
+from learningflow.schemas import ExperimentCreate
 from learningflow.store.db import session_scope
-from learningflow.store.models import ApprovalMode, Evaluation, Experiment, Run, RunState
+from learningflow.store.models import Evaluation, Experiment, Run, RunState
 
 log = logging.getLogger(__name__)
 
 FINISHED_TRAINING = frozenset({*runs.TERMINAL_STATES, RunState.evaluating})  # controls no longer apply
 
 
-def grid(spec: ExperimentCreate, name: str) -> list[RunCreate]:
-    """Every run of the grid, scenario-major, as ordinary run requests."""
-    return [
-        RunCreate(
-            name=f"{name} · {scenario} {method} {algorithm} seed {seed}"[:200],
-            scenario=scenario,
-            method=method,
-            algorithm=algorithm,
-            seed=seed,
-            total_episodes=spec.total_episodes,
-            stage_episodes=spec.stage_episodes,
-            reward_interval=spec.reward_interval,
-            agent_team=spec.agent_team,
-            selection=spec.selection,
-            reward_candidates=spec.reward_candidates,
-            rank_episodes=spec.rank_episodes,
-            n_envs=spec.n_envs,
-            approval_mode=ApprovalMode.manual if spec.review == "manual" and get_preset(method).agents else "auto",
-        )
-        for scenario in spec.scenarios
-        for method in spec.methods
-        for algorithm in spec.algorithms
-        for seed in spec.seeds
-    ]
-
-
 def create_experiment(spec: ExperimentCreate, actor: str, dispatcher: runs.Dispatcher) -> Experiment:
     """Store the experiment and all its runs in one transaction (nothing half-way), then queue every run."""
-    name = spec.name or f"{spec.preset or 'experiment'}: {len(spec.seeds)} seeds x {spec.total_episodes} episodes"
-    requests = grid(spec, name)  # a grid value no run accepts fails here, before anything is stored
+    requests = spec.run_requests()  # every one was accepted when the spec was validated
     with session_scope() as session:
-        experiment = Experiment(name=name, created_by=actor, spec=spec.model_dump(mode="json"))
+        experiment = Experiment(name=spec.title, created_by=actor, spec=spec.model_dump(mode="json"))
         session.add(experiment)
         session.flush()
         run_ids = [new_run(session, data, experiment.id).id for data in requests]

@@ -2,19 +2,21 @@
 
 from __future__ import annotations
 
+import itertools
 from typing import Literal
 
-from pydantic import Field, ValidationInfo, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from learningflow.rl.envs import NEnvs, default_n_envs
 from learningflow.rl.evaluation import CELL_SEED_STRIDE, EVAL_SEED_BASE, seed_ranges
-from learningflow.rl.presets import GRID_PRESETS, METHODS
+from learningflow.rl.presets import GRID_PRESETS, METHODS, get_preset
 from learningflow.rl.schedule import REWARD_INTERVAL, SEED_STRIDE, STAGE_EPISODES, TOTAL_EPISODES, RunSchedule
 from learningflow.rl.selection import Selection
 from learningflow.rl.settings import ALGORITHMS
-from learningflow.schemas.requests import AgentTeam, RequestBody, request_models
+from learningflow.schemas.requests import AgentTeam, RequestBody, RunCreate, request_models
 from learningflow.settings import get_settings
 from learningflow.sim.scenarios import PAPER_SCENARIOS, SCENARIOS
+from learningflow.store.models import ApprovalMode
 
 EXPERIMENT_DEFAULT_GRID = {
     "scenarios": list(PAPER_SCENARIOS),
@@ -126,7 +128,52 @@ class ExperimentCreate(RequestBody):
             )
         self._resolve_budgets()
         self._eval_seeds_disjoint()
+        self._every_run_accepted()
         return self
+
+    @property
+    def title(self) -> str:
+        """The experiment's name, or one saying its grid when none was given."""
+        return self.name or f"{self.preset or 'experiment'}: {len(self.seeds)} seeds x {self.total_episodes} episodes"
+
+    def run_requests(self) -> list[RunCreate]:
+        """Every run of the grid, scenario-major, as ordinary run requests."""
+        return [self._run_request(*key) for key in self._grid()]
+
+    def _grid(self) -> list[tuple[str, str, str, int]]:
+        return list(itertools.product(self.scenarios, self.methods, self.algorithms, self.seeds))
+
+    def _run_request(self, scenario: str, method: str, algorithm: str, seed: int) -> RunCreate:
+        manual = self.review == "manual" and get_preset(method).agents
+        return RunCreate(
+            name=f"{self.title} · {scenario} {method} {algorithm} seed {seed}"[:200],
+            scenario=scenario,
+            method=method,
+            algorithm=algorithm,
+            seed=seed,
+            total_episodes=self.total_episodes,
+            stage_episodes=self.stage_episodes,
+            reward_interval=self.reward_interval,
+            agent_team=self.agent_team,
+            selection=self.selection,
+            reward_candidates=self.reward_candidates,
+            rank_episodes=self.rank_episodes,
+            n_envs=self.n_envs,
+            approval_mode=ApprovalMode.manual if manual else "auto",
+        )
+
+    def _every_run_accepted(self) -> None:
+        """The experiment is valid only if every run of its grid is (a run's own rules are stricter in places,
+        e.g. its validation seeds stay apart from every scenario's), so nothing fails after it was accepted."""
+        for key in self._grid():
+            try:
+                self._run_request(*key)
+            except ValidationError as exc:
+                why = "; ".join(e["msg"].removeprefix("Value error, ") for e in exc.errors())
+                scenario, method, algorithm, seed = key
+                raise ValueError(
+                    f"the run {scenario} {method} {algorithm} seed {seed} would be refused: {why}"
+                ) from None
 
     def _resolve_budgets(self) -> None:
         """Given budgets: each within the run, distinct; the total is always one. None: the paper's 500, 1000, 2000
