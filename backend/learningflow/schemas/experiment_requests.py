@@ -128,7 +128,7 @@ class ExperimentCreate(RequestBody):
             )
         self._resolve_budgets()
         self._eval_seeds_disjoint()
-        self._every_run_accepted()
+        self.run_requests()  # the experiment is valid only if every run of its grid is: nothing fails once accepted
         return self
 
     @property
@@ -137,43 +137,33 @@ class ExperimentCreate(RequestBody):
         return self.name or f"{self.preset or 'experiment'}: {len(self.seeds)} seeds x {self.total_episodes} episodes"
 
     def run_requests(self) -> list[RunCreate]:
-        """Every run of the grid, scenario-major, as ordinary run requests."""
-        return [self._run_request(*key) for key in self._grid()]
-
-    def _grid(self) -> list[tuple[str, str, str, int]]:
-        return list(itertools.product(self.scenarios, self.methods, self.algorithms, self.seeds))
+        """Every run of the grid, scenario-major, as ordinary run requests; a ValueError names the first run its
+        own rules refuse (they are stricter in places: its validation seeds stay apart from every scenario's)."""
+        grid = itertools.product(self.scenarios, self.methods, self.algorithms, self.seeds)
+        return [self._run_request(*key) for key in grid]
 
     def _run_request(self, scenario: str, method: str, algorithm: str, seed: int) -> RunCreate:
         manual = self.review == "manual" and get_preset(method).agents
-        return RunCreate(
-            name=f"{self.title} · {scenario} {method} {algorithm} seed {seed}"[:200],
-            scenario=scenario,
-            method=method,
-            algorithm=algorithm,
-            seed=seed,
-            total_episodes=self.total_episodes,
-            stage_episodes=self.stage_episodes,
-            reward_interval=self.reward_interval,
-            agent_team=self.agent_team,
-            selection=self.selection,
-            reward_candidates=self.reward_candidates,
-            rank_episodes=self.rank_episodes,
-            n_envs=self.n_envs,
-            approval_mode=ApprovalMode.manual if manual else "auto",
-        )
-
-    def _every_run_accepted(self) -> None:
-        """The experiment is valid only if every run of its grid is (a run's own rules are stricter in places,
-        e.g. its validation seeds stay apart from every scenario's), so nothing fails after it was accepted."""
-        for key in self._grid():
-            try:
-                self._run_request(*key)
-            except ValidationError as exc:
-                why = "; ".join(e["msg"].removeprefix("Value error, ") for e in exc.errors())
-                scenario, method, algorithm, seed = key
-                raise ValueError(
-                    f"the run {scenario} {method} {algorithm} seed {seed} would be refused: {why}"
-                ) from None
+        try:
+            return RunCreate(
+                name=f"{self.title} · {scenario} {method} {algorithm} seed {seed}"[:200],
+                scenario=scenario,
+                method=method,
+                algorithm=algorithm,
+                seed=seed,
+                total_episodes=self.total_episodes,
+                stage_episodes=self.stage_episodes,
+                reward_interval=self.reward_interval,
+                agent_team=self.agent_team,
+                selection=self.selection,
+                reward_candidates=self.reward_candidates,
+                rank_episodes=self.rank_episodes,
+                n_envs=self.n_envs,
+                approval_mode=ApprovalMode.manual if manual else "auto",
+            )
+        except ValidationError as exc:
+            why = "; ".join(e["msg"].removeprefix("Value error, ") for e in exc.errors())
+            raise ValueError(f"the run {scenario} {method} {algorithm} seed {seed} would be refused: {why}") from None
 
     def _resolve_budgets(self) -> None:
         """Given budgets: each within the run, distinct; the total is always one. None: the paper's 500, 1000, 2000
