@@ -173,12 +173,8 @@ def test_experiment_pauses_resumes_and_stops_as_a_whole(sqlite_stack):
         ({"eval_seed": 1}, None, "overlap the training seeds"),
         ({"seeds": list(range(150)), "methods": ["vanilla", "learningflow"]}, None, "over the limit of 200"),
         ({"total_episodes": 1}, None, "below one stage"),
-        # apart from the experiment's scenarios' validation seeds, not from every scenario's, as a run must be
-        (
-            {"seeds": [278388], "selection": {"last": 6, "seed": 681, "episodes": 30}},
-            None,
-            "seed 278388 would be refused",
-        ),
+        # one run's training seeds reach the validation seeds: the whole grid is refused, saying which run
+        ({"seeds": [0, 9_500], "selection": {"last": 2, "seed": 10_000}}, None, "seed 9500 would be refused"),
         ({"preset": "table9"}, "preset", "table1"),
         ({"seeds": [0], "bogus": 1}, "bogus", "Extra inputs"),
     ],

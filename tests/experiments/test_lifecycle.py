@@ -133,7 +133,11 @@ def test_each_checkpoint_keeps_its_numeric_stack_and_the_report_warns_when_runs_
         ({"budgets": [1, 9]}, "budgets 1, 9 lie outside 2-6 .a budget needs a checkpoint within it"),
         ({"budgets": [4, 4]}, "budgets must be distinct"),
         ({"selection": {"last": 2, "episodes": 1, "seed": 3_000_000_000}}, "validation seeds of merging/empty"),
-        ({"selection": {"last": 2, "episodes": 1, "seed": 5}}, "overlap the training seeds of seed 4"),
+        (
+            {"selection": {"last": 2, "episodes": 1, "seed": 5}},
+            "the run merging vanilla ppo seed 4 would be refused: selection.seed: the validation seeds of "
+            "merging/empty .5-5. overlap this run's training seeds .4-3003.; move selection.seed above 3003",
+        ),
         ({"selection": {"last": 0}}, "greater than or equal to 1"),
         ({"selection": {"best": 2}}, "Extra inputs are not permitted"),
     ],
@@ -148,12 +152,11 @@ def test_bad_budgets_and_selections_say_what_to_fix(change, message):
 def test_an_experiment_is_refused_whole_when_one_of_its_runs_would_be():
     from pydantic import ValidationError
 
-    # the validation seeds clear the experiment's scenario, not every scenario's, as a run's own check asks
-    bad = {**SPEC, "seeds": [278388], "selection": {"last": 6, "seed": 681, "episodes": 30}}
-    with pytest.raises(
-        ValidationError, match="the run merging vanilla ppo seed 278388 would be refused: selection.seed"
-    ):
+    # the second seed's training seeds reach the validation seeds, the first's do not: the whole grid is refused
+    bad = {**SPEC, "seeds": [4, 9_500], "selection": {"last": 6, "seed": 10_000, "episodes": 30}}
+    with pytest.raises(ValidationError, match="the run merging vanilla ppo seed 9500 would be refused: selection.seed"):
         ExperimentCreate(**bad)
+    ExperimentCreate(**{**bad, "seeds": [4]})
     runs = ExperimentCreate(**{**SPEC, "methods": ["vanilla", "learningflow"], "review": "manual"}).run_requests()
     assert [(r.method, r.seed, r.approval_mode) for r in runs] == [
         ("vanilla", 4, "auto"),
@@ -176,6 +179,12 @@ def test_a_run_whose_validation_seeds_overlap_its_training_seeds_is_refused():
 
     with pytest.raises(ValidationError, match="selection.seed: the validation seeds .* overlap this run's training"):
         RunCreate(seed=10, total_episodes=200, stage_episodes=100, selection={"last": 2, "seed": 500})
+    # only its own scenario's validation cells count: seeds 400,500-402,499 hold overtaking/empty's (401,000-...)
+    # and none of merging's (1,000-..., 101,000-..., every 100,000 seeds a cell)
+    near = {"seed": 400_500, "total_episodes": 200, "stage_episodes": 100, "selection": {"last": 2, "seed": 1_000}}
+    assert RunCreate(scenario="merging", **near).selection.seed == 1_000
+    with pytest.raises(ValidationError, match=r"validation seeds of overtaking/empty \(401000-"):
+        RunCreate(scenario="overtaking", **near)
     assert RunCreate(selection={"last": 2}).selection.seed > 2**31  # the default lies far above every training seed
 
 

@@ -138,7 +138,7 @@ class ExperimentCreate(RequestBody):
 
     def run_requests(self) -> list[RunCreate]:
         """Every run of the grid, scenario-major, as ordinary run requests; a ValueError names the first run its
-        own rules refuse (they are stricter in places: its validation seeds stay apart from every scenario's)."""
+        own rules refuse (its validation seeds apart from its training seeds, say)."""
         grid = itertools.product(self.scenarios, self.methods, self.algorithms, self.seeds)
         return [self._run_request(*key) for key in grid]
 
@@ -198,8 +198,9 @@ class ExperimentCreate(RequestBody):
         return seed_ranges(self.scenarios, self.selection.episodes, self.selection.seed)
 
     def _eval_seeds_disjoint(self) -> None:
-        """A run with seed s and T stages trains (and ranks rewards) on seeds s ... s + 1000 T - 1; the validation
-        seeds must be apart from both."""
+        """A run with seed s and T stages trains (and ranks rewards) on seeds s ... s + 1000 T - 1; the evaluation
+        seeds must be apart from them and from the validation seeds (which each run keeps apart from its own
+        training seeds, `run_requests`)."""
         for scenario, density, lo, hi in self.validation_seed_ranges():
             for other_s, other_d, other_lo, other_hi in self.eval_seed_ranges():
                 if lo <= other_hi and other_lo <= hi:
@@ -210,12 +211,6 @@ class ExperimentCreate(RequestBody):
         stages = -(-self.total_episodes // self.stage_episodes)
         for seed in self.seeds:
             last = seed + SEED_STRIDE * stages - 1
-            for scenario, density, lo, hi in self.validation_seed_ranges():
-                if lo <= last and seed <= hi:
-                    raise ValueError(
-                        f"selection.seed: the validation seeds of {scenario}/{density} ({lo}-{hi}) overlap the "
-                        f"training seeds of seed {seed} ({seed}-{last}); move selection.seed above {last}"
-                    )
             for scenario, density, lo, hi in self.eval_seed_ranges():
                 if lo <= last and seed <= hi:
                     raise ValueError(

@@ -103,15 +103,14 @@ class RunCreate(RequestBody):
         problem = RunSchedule.misfit(self.method, self.total_episodes, self.stage_episodes)
         if problem:
             raise ValueError(problem)
-        if self.selection.active:  # the validation seeds must not be ones this run trains on
+        if self.selection.active:  # the validation seeds (its own scenario's cells) must not be ones it trains on
             last = self.seed + SEED_STRIDE * -(-self.total_episodes // self.stage_episodes) - 1
-            ranges = seed_ranges(list(SCENARIOS), self.selection.episodes, self.selection.seed)
-            lo, hi = min(r[2] for r in ranges), max(r[3] for r in ranges)
-            if lo <= last and self.seed <= hi:
-                raise ValueError(
-                    f"selection.seed: the validation seeds ({lo}-{hi}) overlap this run's training seeds "
-                    f"({self.seed}-{last}); move selection.seed above {last}"
-                )
+            for scenario, density, lo, hi in seed_ranges([self.scenario], self.selection.episodes, self.selection.seed):
+                if lo <= last and self.seed <= hi:
+                    raise ValueError(
+                        f"selection.seed: the validation seeds of {scenario}/{density} ({lo}-{hi}) overlap this "
+                        f"run's training seeds ({self.seed}-{last}); move selection.seed above {last}"
+                    )
         return self
 
 
