@@ -5,7 +5,14 @@ from __future__ import annotations
 import pytest
 from learningflow.agents.coefficients import read_coefficients
 from learningflow.agents.memory import Memory, summarize_stage
-from learningflow.agents.offline import ANTI_CORRELATION, AUTO_CAPS, BASE_COEFFICIENTS, STEP, reward_plan
+from learningflow.agents.offline import (
+    ANTI_CORRELATION,
+    AUTO_CAPS,
+    BASE_COEFFICIENTS,
+    STEP,
+    TIMEOUT_SHARE,
+    reward_plan,
+)
 from learningflow.agents.steering import Steering
 from learningflow.reward import code_hash
 from learningflow.sim.scenarios import default_reward_code
@@ -13,13 +20,13 @@ from learningflow.sim.scenarios import default_reward_code
 ACTIVE = default_reward_code("merging")
 
 
-def stage_under_active(outcomes: list[str], components: list[dict[str, float]] | None = None, index: int = 0):
+def stage_under_active(
+    outcomes: list[str], components: list[dict[str, float]] | None = None, index: int = 0, cell: str = "low/normal"
+):
     """A stage trained under the manual reward, one episode per outcome with its component sums."""
     comps = components or [{} for _ in outcomes]
-    episodes = [
-        {"outcome": o, "ret": 0.0, "components": c, "cell": "low/normal"} for o, c in zip(outcomes, comps, strict=True)
-    ]
-    return summarize_stage(index, "low/normal", episodes, code_hash(ACTIVE))
+    episodes = [{"outcome": o, "ret": 0.0, "components": c, "cell": cell} for o, c in zip(outcomes, comps, strict=True)]
+    return summarize_stage(index, cell, episodes, code_hash(ACTIVE))
 
 
 def plan(*stages, steering: Steering | None = None):
@@ -30,11 +37,46 @@ def test_the_manual_reward_reads_as_the_base_weights():
     assert read_coefficients(ACTIVE, "merging") == BASE_COEFFICIENTS
 
 
-def test_no_stage_under_the_active_reward_changes_nothing_but_the_success_dominance():
+def test_no_stage_under_the_active_reward_changes_only_the_success_dominance_and_the_timeout_price():
     p = plan()
     assert p.coefficients["collision"] == BASE_COEFFICIENTS["collision"]
     assert p.coefficients["success"] == 15.0  # 0.02 * 350 + 0.1 * 30 = 10 >= 10: raised to 1.5 x the shaping bound
     assert any("Success reward raised to 15.0" in f for f in p.findings)
+
+
+def test_before_any_stage_a_timeout_costs_as_much_as_a_collision():
+    p = plan()
+    assert p.coefficients["timeout"] == BASE_COEFFICIENTS["collision"]
+    assert any(
+        "Timeout penalty 5 -> 10: no episode with traffic has said yet which failure dominates" in f for f in p.findings
+    )
+
+
+def test_timeouts_dominating_traffic_keep_the_timeout_as_dear_as_a_collision():
+    p = plan(stage_under_active(["timeout"] * 2 + ["collision"] + ["success"] * 7))
+    assert p.coefficients["timeout"] == p.coefficients["collision"] == BASE_COEFFICIENTS["collision"]
+    words = "timeouts dominate the traffic cells' episodes under the active reward (2 against 1 collisions)"
+    assert any(words in f for f in p.findings)
+
+
+def test_collisions_dominating_traffic_make_a_timeout_cheaper_than_a_collision_again():
+    p = plan(stage_under_active(["collision"] * 4 + ["timeout"] + ["success"] * 5))
+    assert p.coefficients["collision"] == BASE_COEFFICIENTS["collision"] * STEP  # the collision rule raised it first
+    assert p.coefficients["timeout"] == pytest.approx(p.coefficients["collision"] * TIMEOUT_SHARE)
+    assert any("collisions dominate the traffic cells' episodes" in f for f in p.findings)
+
+
+def test_the_empty_road_does_not_say_which_failure_dominates_traffic():
+    # collisions on the empty road only: no traffic cell measured, so the timeout stays at the collision's price
+    p = plan(stage_under_active(["collision"] * 2 + ["success"] * 8, cell="empty/normal"))
+    assert p.coefficients["timeout"] == p.coefficients["collision"]
+    assert any("no episode with traffic has said yet" in f for f in p.findings)
+
+
+def test_a_reviewer_keeping_the_timeout_term_stops_its_pricing():
+    p = plan(steering=Steering(components={"timeout": "keep"}))
+    assert p.coefficients["timeout"] == BASE_COEFFICIENTS["timeout"]
+    assert not any("Timeout penalty" in f for f in p.findings)
 
 
 def test_collisions_raise_the_collision_and_headway_penalties():

@@ -43,6 +43,8 @@ ANTI_CORRELATION = 0.3  # a shaping term whose episode sum correlates with succe
 CORRELATION_FLOOR = 0.25  # ... once per revision, never below this share of the manual reward's weight
 STEP = 1.5  # factor of one adjustment of a weight, automatic or asked for by a reviewer
 AUTO_CAPS = {"collision": 30.0, "headway": 0.3, "progress": 0.1, "timeout": 20.0}  # automatic raises stop here
+# timeout / collision penalty once collisions dominate traffic: the manual reward's ratio
+TIMEOUT_SHARE = BASE_COEFFICIENTS["timeout"] / BASE_COEFFICIENTS["collision"]
 
 
 def requested_cell(memory: Memory, request: str) -> str:
@@ -93,6 +95,8 @@ def reward_plan(memory: Memory, scenario: str, active_code: str, steering: Steer
         findings += _adjust_from(s, c, keep)
     if under_active:  # once per revision, from the latest stage: the correlations of the policy as it is now
         findings += _follow_correlations(under_active[-1], c, keep)
+    if edit is None and "timeout" not in keep:
+        findings += _price_waiting(under_active, c)
     for name, direction in steering.components.items():
         if direction == "keep":
             findings.append(f"Reviewer asked to keep {name}: its weight stays {c.get(name, 0):g}.")
@@ -165,6 +169,34 @@ def _follow_correlations(s: StageSummary, c: dict[str, float], keep: set[str]) -
             f"(<= -{ANTI_CORRELATION:g}): {why}, so it works against the task: weight {before:.4g} -> {c[name]:.4g}."
         )
     return findings
+
+
+def _price_waiting(stages: list[StageSummary], c: dict[str, float]) -> list[str]:
+    """Set the timeout penalty by the failure that dominates the traffic cells' episodes under the active reward:
+    as high as the collision penalty while timeouts dominate or nothing is measured yet (a cheaper timeout teaches
+    the policy to wait in dense traffic instead of merging or overtaking), TIMEOUT_SHARE of it once collisions
+    dominate (a timeout as dear as a crash then pushes the policy into gaps it cannot take)."""
+    traffic = [e for cell, e in evidence(stages, len(stages)).items() if not cell.startswith("empty/")]
+    sums = {outcome: sum(getattr(e, outcome) * e.episodes for e in traffic) for outcome in ("collision", "timeout")}
+    before = c["timeout"]
+    if sums["collision"] > sums["timeout"]:
+        c["timeout"] = round(c["collision"] * TIMEOUT_SHARE, 4)
+        why = (
+            f"collisions dominate the traffic cells' episodes under the active reward ({sums['collision']:.0f} "
+            f"against {sums['timeout']:.0f} timeouts): a timeout costs {100 * TIMEOUT_SHARE:.0f}% of a collision, "
+            "so the policy is not pushed into gaps it cannot take"
+        )
+    else:
+        c["timeout"] = max(c["timeout"], c["collision"])
+        why = (
+            f"timeouts dominate the traffic cells' episodes under the active reward ({sums['timeout']:.0f} against "
+            f"{sums['collision']:.0f} collisions)"
+            if traffic
+            else "no episode with traffic has said yet which failure dominates"
+        ) + ": a timeout costs as much as a collision, so waiting is not the cheaper failure in dense traffic"
+    if c["timeout"] == before:
+        return []
+    return [f"Timeout penalty {before:g} -> {c['timeout']:.4g}: {why}."]
 
 
 def shaping_bound(c: dict[str, float], scenario: str) -> float:
