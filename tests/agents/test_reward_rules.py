@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 from learningflow.agents.coefficients import read_coefficients
-from learningflow.agents.memory import Memory, summarize_stage
+from learningflow.agents.memory import Memory, RewardVersion, summarize_stage
 from learningflow.agents.offline import (
     ANTI_CORRELATION,
     AUTO_CAPS,
@@ -75,6 +75,14 @@ def test_the_empty_road_does_not_say_which_failure_dominates_traffic():
 
 def test_a_reviewer_keeping_the_timeout_term_stops_its_pricing():
     p = plan(steering=Steering(components={"timeout": "keep"}))
+    assert p.coefficients["timeout"] == BASE_COEFFICIENTS["timeout"]
+    assert not any("Timeout penalty" in f for f in p.findings)
+
+
+def test_a_reward_a_reviewer_wrote_keeps_its_timeout_price():
+    edited = RewardVersion(stage_index=0, code=ACTIVE, code_hash=code_hash(ACTIVE), author="reviewer alice")
+    memory = Memory(scenario="merging", stages=[], reward_versions=[edited])
+    p = reward_plan(memory, "merging", ACTIVE, Steering())
     assert p.coefficients["timeout"] == BASE_COEFFICIENTS["timeout"]
     assert not any("Timeout penalty" in f for f in p.findings)
 
