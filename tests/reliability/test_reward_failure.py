@@ -119,13 +119,14 @@ def test_a_long_planning_round_is_not_taken_for_a_lost_one(data_dir, monkeypatch
     from learningflow import leases, runs
     from learningflow.schemas import RunCreate
 
-    monkeypatch.setenv("LEARNINGFLOW_PLAN_LEASE_S", "0.4")
+    # a lease of 1 s: a loaded machine (the suite's processes on two cores) may stall a thread for a few tenths
+    monkeypatch.setenv("LEARNINGFLOW_PLAN_LEASE_S", "1.0")
     queue = RecordingDispatcher()
     run = runs.create_run(RunCreate(name="slow planner", total_episodes=4, stage_episodes=4), queue)
-    time.sleep(0.6)  # queued longer than the lease before a worker takes the round: that must not count
+    time.sleep(1.5)  # queued longer than the lease before a worker takes the round: that must not count
     with leases.Heartbeat.planning(run.id):
         assert leases.recover_stalled(queue) == []  # a round (say a slow LLM) outlasting the lease twice over
-        time.sleep(1.0)
+        time.sleep(2.5)
         assert leases.recover_stalled(queue) == []
-    time.sleep(0.6)  # the round's worker went silent: now the sweep queues the round again
+    time.sleep(1.5)  # the round's worker went silent: now the sweep queues the round again
     assert leases.recover_stalled(queue) == [("plan", run.id, -1)]
