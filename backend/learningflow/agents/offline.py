@@ -179,6 +179,7 @@ def _price_waiting(stages: list[StageSummary], c: dict[str, float]) -> list[str]
     traffic = [e for cell, e in evidence(stages, len(stages)).items() if not cell.startswith("empty/")]
     sums = {outcome: sum(getattr(e, outcome) * e.episodes for e in traffic) for outcome in ("collision", "timeout")}
     before = c["timeout"]
+    parity = "a timeout costs as much as a collision, so waiting is not the cheaper failure in dense traffic"
     if sums["collision"] > sums["timeout"]:
         c["timeout"] = round(c["collision"] * TIMEOUT_SHARE, 4)
         why = (
@@ -186,14 +187,15 @@ def _price_waiting(stages: list[StageSummary], c: dict[str, float]) -> list[str]
             f"against {sums['timeout']:.0f} timeouts): a timeout costs {100 * TIMEOUT_SHARE:.0f}% of a collision, "
             "so the policy is not pushed into gaps it cannot take"
         )
-    else:
+    elif traffic:
         c["timeout"] = max(c["timeout"], c["collision"])
         why = (
             f"timeouts dominate the traffic cells' episodes under the active reward ({sums['timeout']:.0f} against "
-            f"{sums['collision']:.0f} collisions)"
-            if traffic
-            else "no episode with traffic has said yet which failure dominates"
-        ) + ": a timeout costs as much as a collision, so waiting is not the cheaper failure in dense traffic"
+            f"{sums['collision']:.0f} collisions): {parity}"
+        )
+    else:
+        c["timeout"] = max(c["timeout"], c["collision"])
+        why = f"no episode with traffic has said yet which failure dominates: {parity}"
     if c["timeout"] == before:
         return []
     return [f"Timeout penalty {before:g} -> {c['timeout']:.4g}: {why}."]
