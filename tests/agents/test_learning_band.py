@@ -18,9 +18,9 @@ from learningflow.sim.scenarios import default_reward_code
 
 STAGES, EPISODES, SEED = 4, 75, 0
 # training success % per stage of this loop (merging, highway controller), measured when the rules were last changed
-# (a lane change into a short gap priced at 30 % of a collision, session 35)
-# cells: empty/normal, empty/normal, low/random, high/random (rehearsal share 0.5, weighted by what is left to learn)
-RECORDED = [69.3, 92.0, 89.3, 86.7]
+# (the timeout priced by the dominant failure, session 32)
+# cells: empty/normal, empty/normal, low/random, medium/random (rehearsal share 0.5, weighted by what is left to learn)
+RECORDED = [58.7, 84.0, 90.7, 85.3]
 BAND = 15.0  # points either side: the machine's float order and library versions may shift a stage this much
 
 

@@ -2,27 +2,20 @@
 
 from __future__ import annotations
 
-import dataclasses
-import math
-
 import pytest
-from learningflow.agents.coefficients import read_coefficients, template_code
+from learningflow.agents.coefficients import read_coefficients
 from learningflow.agents.memory import Memory, RewardVersion, summarize_stage
 from learningflow.agents.offline import (
     ANTI_CORRELATION,
     AUTO_CAPS,
     BASE_COEFFICIENTS,
-    LANE_GAP_SHARE,
     STEP,
     TIMEOUT_SHARE,
     reward_plan,
 )
 from learningflow.agents.steering import Steering
 from learningflow.reward import code_hash
-from learningflow.reward.program import compile_reward
 from learningflow.sim.scenarios import default_reward_code
-
-from tests.reward.states import BASE
 
 ACTIVE = default_reward_code("merging")
 
@@ -94,61 +87,6 @@ def test_a_reward_a_reviewer_wrote_keeps_its_timeout_price():
     assert not any("Timeout penalty" in f for f in p.findings)
 
 
-def test_before_any_stage_a_lane_change_into_a_short_gap_costs_a_share_of_a_collision():
-    p = plan()
-    assert p.coefficients["lane_gap"] == LANE_GAP_SHARE * BASE_COEFFICIENTS["collision"] == 3.0
-    assert any(
-        "Short-gap lane-change penalty 0 -> 3: no episode with traffic has said yet which failure dominates: a lane "
-        "change into a gap shorter than 1 s at the ego's speed" in f
-        for f in p.findings
-    )
-    assert "lane_gap = -3.0 if state.lane_changed and short_gap else 0.0" in template_code(p.coefficients, "merging")
-
-
-def test_collisions_dominating_traffic_price_a_short_gap_at_a_share_of_the_raised_collision_penalty():
-    p = plan(stage_under_active(["collision"] * 4 + ["timeout"] + ["success"] * 5))
-    assert p.coefficients["lane_gap"] == pytest.approx(LANE_GAP_SHARE * p.coefficients["collision"])
-    assert p.coefficients["lane_gap"] == pytest.approx(LANE_GAP_SHARE * BASE_COEFFICIENTS["collision"] * STEP)
-    assert any("Short-gap lane-change penalty 0 -> 4.5: collisions dominate" in f for f in p.findings)
-
-
-def test_timeouts_dominating_traffic_lower_the_short_gap_price():
-    active = template_code(dict(BASE_COEFFICIENTS, lane_gap=3.0), "merging")
-    episodes = [
-        {"outcome": o, "ret": 0.0, "components": {}, "cell": "high/random"} for o in ["timeout"] * 3 + ["success"]
-    ]
-    stage = summarize_stage(0, "high/random", episodes, code_hash(active))
-    p = reward_plan(Memory(scenario="merging", stages=[stage]), "merging", active, Steering())
-    assert p.coefficients["lane_gap"] == pytest.approx(3.0 / STEP)
-    assert any("Short-gap lane-change penalty 3 -> 2: timeouts dominate" in f for f in p.findings)
-    assert any("so it does not teach waiting" in f for f in p.findings)
-
-
-def test_a_reviewer_keeping_the_lane_gap_term_stops_its_pricing():
-    p = plan(steering=Steering(components={"lane_gap": "keep"}))
-    assert p.coefficients["lane_gap"] == 0.0
-    assert "lane_gap" not in template_code(p.coefficients, "merging")  # a zero-weight optional term is left out
-    assert not any("Short-gap" in f for f in p.findings)
-
-
-def test_a_reviewer_raising_the_lane_gap_term_while_it_is_off_is_told_why_nothing_changed():
-    p = plan(steering=Steering(components={"lane_gap": "raise"}))  # on before any stage: the rule prices it first
-    assert p.coefficients["lane_gap"] == 3.0 * STEP and not p.not_acted
-    active = template_code(dict(BASE_COEFFICIENTS), "merging")  # a reward with the term off
-    kept = Steering(components={"lane_gap": "raise"})
-    edited = RewardVersion(stage_index=0, code=active, code_hash=code_hash(active), author="reviewer alice")
-    p = reward_plan(Memory(scenario="merging", stages=[], reward_versions=[edited]), "merging", active, kept)
-    assert p.coefficients["lane_gap"] == 0.0
-    assert p.not_acted == ["raise lane_gap: the lane_gap term is off (weight 0), and a factor cannot turn it on"]
-
-
-def test_the_lane_gap_term_reads_back_and_code_without_it_reads_as_weight_zero():
-    weights = dict(BASE_COEFFICIENTS, lane_gap=4.5, lane_gap_s=1.2)
-    assert read_coefficients(template_code(weights, "merging"), "merging") == weights
-    without = read_coefficients(template_code(dict(weights, lane_gap=0.0), "merging"), "merging")
-    assert without == dict(weights, lane_gap=0.0, lane_gap_s=1.0)
-
-
 def test_collisions_raise_the_collision_and_headway_penalties():
     p = plan(stage_under_active(["collision"] * 4 + ["success"] * 6))
     assert p.coefficients["collision"] == BASE_COEFFICIENTS["collision"] * STEP
@@ -207,14 +145,3 @@ def test_stages_under_an_earlier_reward_do_not_count():
         0, "low/normal", [{"outcome": "collision", "ret": 0.0, "components": {}, "cell": "low/normal"}] * 10, "old"
     )
     assert plan(earlier).coefficients["collision"] == BASE_COEFFICIENTS["collision"]
-
-
-@pytest.mark.parametrize(
-    ("changed", "front", "rear", "priced"),
-    [(True, 35.0, 12.0, True), (True, 15.0, math.inf, True), (True, 35.0, 30.0, False), (False, 5.0, 5.0, False)],
-)
-def test_the_lane_gap_term_prices_only_a_lane_change_into_a_gap_shorter_than_its_seconds(changed, front, rear, priced):
-    # BASE drives at 20 m/s: with lane_gap_s 1.0 a gap under 20 m, ahead or behind in the new lane, is short
-    program = compile_reward(template_code(dict(BASE_COEFFICIENTS, lane_gap=3.0), "merging"))
-    _, components = program(dataclasses.replace(BASE, lane_changed=changed, front_gap=front, rear_gap=rear))
-    assert components["lane_gap"] == (-3.0 if priced else 0.0)

@@ -70,7 +70,7 @@ def test_raise_moves_the_weight_up_and_keep_leaves_the_code_byte_identical(agent
     assert "Acted on the feedback of reviewer" in second["reward_analysis"]
 
     # approve it: the next round's reward must stay as it is when every term is to be kept
-    components = ("progress", "speed", "headway", "lane_change", "lane_gap", "success", "collision", "timeout")
+    components = ("progress", "speed", "headway", "lane_change", "success", "collision", "timeout")
     keep = {"feedback": {"components": dict.fromkeys(components, "keep")}}
     agent_stack.http.post(f"/api/proposals/{second['id']}/approve", json=keep).raise_for_status()
     third = _next_proposal(agent_stack, run_id, second["id"])

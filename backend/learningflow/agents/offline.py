@@ -31,8 +31,6 @@ BASE_COEFFICIENTS = {
     "headway": 0.1,  # per step below the headway threshold
     "headway_s": 1.0,  # s, headway threshold
     "lane_change": 0.05,
-    "lane_gap": 0.0,  # per lane change into a gap shorter than lane_gap_s at the ego's speed (not in the manual reward)
-    "lane_gap_s": 1.0,  # s, gap (front or rear, in the new lane) below which a lane change is priced
     "success": 10.0,
     "collision": 10.0,
     "timeout": 5.0,
@@ -47,7 +45,6 @@ STEP = 1.5  # factor of one adjustment of a weight, automatic or asked for by a 
 AUTO_CAPS = {"collision": 30.0, "headway": 0.3, "progress": 0.1, "timeout": 20.0}  # automatic raises stop here
 # timeout / collision penalty once collisions dominate traffic: the manual reward's ratio
 TIMEOUT_SHARE = BASE_COEFFICIENTS["timeout"] / BASE_COEFFICIENTS["collision"]
-LANE_GAP_SHARE = 0.3  # price of a lane change into a short gap, as a share of the collision penalty
 
 
 def requested_cell(memory: Memory, request: str) -> str:
@@ -100,15 +97,11 @@ def reward_plan(memory: Memory, scenario: str, active_code: str, steering: Steer
         findings += _follow_correlations(under_active[-1], c, keep)
     if edit is None and "timeout" not in keep:
         findings += _price_waiting(under_active, c)
-    if edit is None and "lane_gap" not in keep:
-        findings += _price_short_gaps(under_active, c)
     for name, direction in steering.components.items():
         if direction == "keep":
             findings.append(f"Reviewer asked to keep {name}: its weight stays {c.get(name, 0):g}.")
         elif name not in c:
             not_acted.append(f"{direction} {name}: the rule-based reward has no {name} term")
-        elif c[name] == 0:
-            not_acted.append(f"{direction} {name}: the {name} term is off (weight 0), and a factor cannot turn it on")
         else:
             before = c[name]
             c[name] = before * STEP if direction == "raise" else before / STEP
@@ -183,7 +176,8 @@ def _price_waiting(stages: list[StageSummary], c: dict[str, float]) -> list[str]
     as high as the collision penalty while timeouts dominate or nothing is measured yet (a cheaper timeout teaches
     the policy to wait in dense traffic instead of merging or overtaking), TIMEOUT_SHARE of it once collisions
     dominate (a timeout as dear as a crash then pushes the policy into gaps it cannot take)."""
-    traffic, sums = _traffic_failures(stages)
+    traffic = [e for cell, e in evidence(stages, len(stages)).items() if not cell.startswith("empty/")]
+    sums = {outcome: sum(getattr(e, outcome) * e.episodes for e in traffic) for outcome in ("collision", "timeout")}
     before = c["timeout"]
     parity = "a timeout costs as much as a collision, so waiting is not the cheaper failure in dense traffic"
     if sums["collision"] > sums["timeout"]:
@@ -205,44 +199,6 @@ def _price_waiting(stages: list[StageSummary], c: dict[str, float]) -> list[str]
     if c["timeout"] == before:
         return []
     return [f"Timeout penalty {before:g} -> {c['timeout']:.4g}: {why}."]
-
-
-def _traffic_failures(stages: list[StageSummary]) -> tuple[list, dict[str, float]]:
-    """The traffic cells' (every density but the empty road) evidence over `stages`, and their collisions and
-    timeouts."""
-    traffic = [e for cell, e in evidence(stages, len(stages)).items() if not cell.startswith("empty/")]
-    return traffic, {o: sum(getattr(e, o) * e.episodes for e in traffic) for o in ("collision", "timeout")}
-
-
-def _price_short_gaps(stages: list[StageSummary], c: dict[str, float]) -> list[str]:
-    """Price a lane change into a short gap at LANE_GAP_SHARE of the collision penalty while collisions dominate
-    the traffic cells or nothing is measured yet (crashes in traffic follow a lane change into a gap too short to
-    take: the penalty comes at the moment the risk is taken, not steps later with the crash); lower it by STEP
-    once timeouts dominate (it must not teach waiting)."""
-    traffic, sums = _traffic_failures(stages)
-    before = c["lane_gap"]
-    rule = (
-        f"a lane change into a gap shorter than {c['lane_gap_s']:g} s at the ego's speed (ahead or behind, in the "
-        f"new lane) costs {100 * LANE_GAP_SHARE:.0f}% of a collision, so the risk is priced when it is taken"
-    )
-    if not traffic:
-        c["lane_gap"] = round(LANE_GAP_SHARE * c["collision"], 4)
-        why = f"no episode with traffic has said yet which failure dominates: {rule}"
-    elif sums["collision"] > sums["timeout"]:
-        c["lane_gap"] = round(LANE_GAP_SHARE * c["collision"], 4)
-        why = (
-            f"collisions dominate the traffic cells' episodes under the active reward ({sums['collision']:.0f} "
-            f"against {sums['timeout']:.0f} timeouts): {rule}"
-        )
-    else:
-        c["lane_gap"] = round(before / STEP, 4)
-        why = (
-            f"timeouts dominate the traffic cells' episodes under the active reward ({sums['timeout']:.0f} against "
-            f"{sums['collision']:.0f} collisions): the short-gap price is lowered, so it does not teach waiting"
-        )
-    if c["lane_gap"] == before:
-        return []
-    return [f"Short-gap lane-change penalty {before:g} -> {c['lane_gap']:.4g}: {why}."]
 
 
 def shaping_bound(c: dict[str, float], scenario: str) -> float:
