@@ -80,39 +80,37 @@ def test_manual_reward_auto_curriculum_policy(sqlite_stack):
 
 @pytest.fixture(scope="module")
 def trained_run(browser, sqlite_stack):
-    """A fully automatic run watched live, with the browser dropping off the network mid-training."""
-    run = (
-        sqlite_stack.http.post(
-            "/api/runs", json={"name": "live run", "total_episodes": 18, "stage_episodes": 6, "approval_mode": "auto"}
-        )
-        .raise_for_status()
-        .json()
+    """A run watched live, with the browser dropping off the network while the rest of it trains.
+
+    The run starts under manual review, so it holds at a stage boundary while the page goes offline (a run
+    that trains freely can finish before the browser is cut off on a fast machine); switching it to automatic
+    then trains the remaining stages with nobody watching."""
+    run_id = new_run(sqlite_stack, name="live run", total_episodes=18, stage_episodes=6)
+    page, errors = open_run(browser, sqlite_stack, run_id)
+    proposals = sqlite_stack.http.get(f"/api/runs/{run_id}/proposals").json()
+    sqlite_stack.http.post(f"/api/proposals/{proposals[0]['id']}/approve", json={}).raise_for_status()
+    # The first stage is watched live: its progress bar and the ETA follow the streamed episodes.
+    expect(page.locator("#stage-progress")).to_have_attribute("max", "6", timeout=60_000)
+    expect(page.locator("#eta")).to_contain_text("ETA", timeout=180_000)
+    sqlite_stack.wait_for(
+        lambda: (r := sqlite_stack.run(run_id))["state"] == "awaiting_review" and r["episodes_done"] == 6,
+        timeout=180,
+        what="the first stage trained and the second proposal awaiting review",
     )
-    context = browser.new_context(viewport={"width": 1280, "height": 900})
-    page = context.new_page()
-    errors: list[str] = []
-    page.on("pageerror", lambda exc: errors.append(str(exc)))
-    sqlite_stack.login(page)
-    page.goto(f"{sqlite_stack.base_url}/runs/{run['id']}")
-    expect(page.locator("#episode-count")).not_to_have_text("0", timeout=180_000)
+    expect(page.locator("#episode-count")).to_have_text("6", timeout=30_000)
     seen = int(page.locator("#episode-count").inner_text())
     expect(page.locator("#last-update")).not_to_have_text("—")
     expect(page.locator("#live-status")).to_have_text("live")
-    if seen < 6:  # still in the first stage: its progress bar and the ETA are live
-        expect(page.locator("#stage-progress")).to_have_attribute("max", "6")
-        expect(page.locator("#eta")).to_contain_text("ETA")
-    context.set_offline(True)
+    page.context.set_offline(True)
     expect(page.locator("#live-status")).to_have_text("offline", timeout=10_000)
     # Training goes on while the browser is away ...
-    sqlite_stack.wait_for(
-        lambda: len(sqlite_stack.http.get(f"/api/runs/{run['id']}/episodes").json()) >= min(seen + 4, 18),
-        timeout=180,
-        what="episodes trained while the browser was offline",
-    )
+    mode = sqlite_stack.http.put(f"/api/runs/{run_id}/approval-mode", json={"approval_mode": "auto"})
+    mode.raise_for_status()
+    sqlite_stack.wait_state(run_id, "done", timeout=300)
     frozen = int(page.locator("#episode-count").inner_text())
-    context.set_offline(False)
+    page.context.set_offline(False)
     # ... and the page catches up from its last event id: every episode exactly once.
-    expect(page.locator("#run-state")).to_have_text("done", timeout=300_000)
+    expect(page.locator("#run-state")).to_have_text("done", timeout=60_000)
     expect(page.locator("#episode-count")).to_have_text("18", timeout=30_000)
     expect(page.locator("#last-episode")).to_have_text("17")
     xs = page.evaluate("document.getElementById('chart-return').data[0].x")
@@ -122,12 +120,13 @@ def trained_run(browser, sqlite_stack):
     cells = page.evaluate("document.getElementById('chart-curriculum').data.map(t => t.x.length)")
     assert sum(cells) >= 3
     shoot(page, "run-page.png")
-    yield {"id": run["id"], "seen_before_offline": seen, "frozen": frozen, "errors": errors}
-    context.close()
+    yield {"id": run_id, "seen_before_offline": seen, "frozen": frozen, "errors": errors}
+    page.context.close()
 
 
 def test_live_charts_catch_up_after_the_connection_drops(trained_run):
-    assert trained_run["frozen"] < 18  # the page really missed episodes while offline
+    # The page saw the first stage, then missed the other twelve episodes while offline.
+    assert trained_run["seen_before_offline"] == trained_run["frozen"] == 6
     assert trained_run["errors"] == []
 
 
