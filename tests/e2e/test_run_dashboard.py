@@ -97,8 +97,7 @@ def trained_run(browser, sqlite_stack):
         timeout=180,
         what="the first stage trained and the second proposal awaiting review",
     )
-    expect(page.locator("#episode-count")).to_have_text("6", timeout=30_000)
-    seen = int(page.locator("#episode-count").inner_text())
+    expect(page.locator("#episode-count")).to_have_text("6", timeout=30_000)  # the page saw the first stage
     expect(page.locator("#last-update")).not_to_have_text("—")
     expect(page.locator("#live-status")).to_have_text("live")
     page.context.set_offline(True)
@@ -120,13 +119,12 @@ def trained_run(browser, sqlite_stack):
     cells = page.evaluate("document.getElementById('chart-curriculum').data.map(t => t.x.length)")
     assert sum(cells) >= 3
     shoot(page, "run-page.png")
-    yield {"id": run_id, "seen_before_offline": seen, "frozen": frozen, "errors": errors}
+    yield {"id": run_id, "frozen": frozen, "errors": errors}
     page.context.close()
 
 
 def test_live_charts_catch_up_after_the_connection_drops(trained_run):
-    # The page saw the first stage, then missed the other twelve episodes while offline.
-    assert trained_run["seen_before_offline"] == trained_run["frozen"] == 6
+    assert trained_run["frozen"] == 6  # the other twelve episodes were missed while offline, then caught up
     assert trained_run["errors"] == []
 
 
